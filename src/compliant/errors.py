@@ -1,0 +1,70 @@
+"""Typed exceptions raised by :mod:`compliant`.
+
+Every error raised on bad input is a subclass of :class:`ValueError`, so callers that
+only care about "the input was wrong" can catch ``ValueError``; callers that want to
+react to a specific problem catch the specific class.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CompliantError",
+    "DefectiveImpedanceError",
+    "DependentEigenvectorsError",
+    "NonFiniteError",
+    "PoleCollisionError",
+    "RecoveryNotGuaranteedWarning",
+    "ShapeError",
+    "SingularEigenvectorMatrixError",
+    "SingularMatrixError",
+    "UncontrollableError",
+    "UnobservableError",
+]
+
+
+class CompliantError(ValueError):
+    """Base class of every input error raised by :mod:`compliant`."""
+
+
+class ShapeError(CompliantError):
+    """An array has the wrong number of dimensions, is not square, or does not match."""
+
+
+class NonFiniteError(CompliantError):
+    """An array contains NaN or infinite entries."""
+
+
+class SingularMatrixError(CompliantError):
+    """A matrix that must be invertible (J, K, M, Jc, Ts, ...) is singular."""
+
+
+class DefectiveImpedanceError(CompliantError):
+    """A target impedance has no complete set of eigenvectors (seed 001, app. B)."""
+
+
+class PoleCollisionError(CompliantError):
+    """An assigned closed-loop pole coincides with a pole it must differ from.
+
+    Raised when an actuator pole equals a target eigenvalue or an open-loop eigenvalue
+    of the plant (seed 001, eq. 5.24 needs ``M s_i^2 + GR`` invertible).
+    """
+
+
+class SingularEigenvectorMatrixError(CompliantError):
+    """The closed-loop eigenvector matrix U of eq. 5.26 is singular."""
+
+
+class UncontrollableError(CompliantError):
+    """The pair (A, B) is not controllable."""
+
+
+class UnobservableError(CompliantError):
+    """The pair (A, C) is not observable."""
+
+
+class DependentEigenvectorsError(CompliantError):
+    """The observer's left eigenvectors are linearly dependent (seed 001, eq. 7.45)."""
+
+
+class RecoveryNotGuaranteedWarning(UserWarning):
+    """The plant is non-minimum phase: loop transfer recovery is not guaranteed (seed 001, §7.4)."""

@@ -64,7 +64,7 @@ def test_bound_matches_the_seed_words():
     e = EXAMPLE_6_1_BOUND
     assert e(np.array([1e-3]))[0] == pytest.approx(0.4, rel=1e-4)
     assert e(np.array([220.0]))[0] == pytest.approx(2.0, rel=1e-12)
-    # Below 1 up to about 10 Hz: the model is "nearly valid" there.
+    # Below 1 up to about 10 Hz (and beyond, to 115 rad/s): the model is "nearly valid" there.
     assert e(np.array([2 * np.pi * 10]))[0] < 1.0
 
 

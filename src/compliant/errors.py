@@ -9,9 +9,13 @@ from __future__ import annotations
 
 __all__ = [
     "CompliantError",
+    "ConfigurationError",
     "DefectiveImpedanceError",
     "DependentEigenvectorsError",
+    "FrameNotFoundError",
+    "ImproperRegulatorError",
     "NonFiniteError",
+    "ParameterError",
     "PoleCollisionError",
     "RecoveryNotGuaranteedWarning",
     "ShapeError",
@@ -68,3 +72,19 @@ class DependentEigenvectorsError(CompliantError):
 
 class RecoveryNotGuaranteedWarning(UserWarning):
     """The plant is non-minimum phase: loop transfer recovery is not guaranteed (seed 001, §7.4)."""
+
+
+class ParameterError(CompliantError):
+    """A physical or controller parameter is out of its admissible range (e.g. K ≤ 0)."""
+
+
+class FrameNotFoundError(CompliantError):
+    """A frame named for an interaction port does not exist in the robot model."""
+
+
+class ConfigurationError(CompliantError):
+    """A joint configuration has the wrong size, is not finite or lies outside the limits."""
+
+
+class ImproperRegulatorError(CompliantError):
+    """Regulator parameters make the structure improper (more zeros than poles) or undefined."""

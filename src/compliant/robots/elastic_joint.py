@@ -1,0 +1,365 @@
+"""Elastic-joint robots: a pinocchio rigid-body model plus joint elasticity and control.
+
+The link side follows M(q) q̈ + D₂(q, q̇) q̇ + g(q) = K (θ − q) + D₁ (θ̇ − q̇) + τ_ext and the
+motor side B θ̈ + K (θ − q) + D₁ (θ̇ − q̇) = τ_m (seed 000, eqs. 2.37–2.38, Spong's model),
+with the joint state-feedback controller
+τ_m = −K_P (θ − θ_d) − K_D θ̇ − K_T τ − K_S τ̇, τ = K (θ − q) (eqs. 2.40–2.41) and gravity
+compensation through the motor set point θ_d = q_d + K⁻¹ g(q_d) (eq. 2.42).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from compliant.errors import ConfigurationError, FrameNotFoundError, ParameterError
+
+__all__ = [
+    "ElasticJointLinearization",
+    "ElasticJointRobot",
+    "InteractionFrames",
+    "JointControllerGains",
+]
+
+
+def _vector(name: str, value: ArrayLike, n: int, *, positive: bool, allow_zero: bool = False):
+    v = np.asarray(value, dtype=float)
+    if v.ndim == 0:
+        v = np.full(n, float(v))
+    if v.shape != (n,):
+        raise ParameterError(f"{name} must have {n} entries (one per joint), got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ParameterError(f"{name} has non-finite entries")
+    if positive and (np.any(v < 0) if allow_zero else np.any(v <= 0)):
+        bound = "non-negative" if allow_zero else "positive"
+        raise ParameterError(f"{name} must be {bound}, got {v}")
+    v.setflags(write=False)
+    return v
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointControllerGains:
+    """Diagonal gains of the joint state-feedback controller (seed 000, eq. 2.40).
+
+    Parameters
+    ----------
+    KP : array_like, shape (n,)
+        Motor-position gain (N·m/rad), positive.
+    KD : array_like, shape (n,)
+        Motor-velocity gain (N·m·s/rad), non-negative.
+    KT : array_like, shape (n,)
+        Joint-torque gain (dimensionless), non-negative.
+    KS : array_like, shape (n,)
+        Joint-torque-rate gain (s), non-negative.
+    """
+
+    KP: NDArray
+    KD: NDArray
+    KT: NDArray
+    KS: NDArray
+
+    def validated(self, n: int) -> JointControllerGains:
+        """These gains as length-``n`` arrays, checked (raises :class:`ParameterError`)."""
+        return JointControllerGains(
+            KP=_vector("KP", self.KP, n, positive=True),
+            KD=_vector("KD", self.KD, n, positive=True, allow_zero=True),
+            KT=_vector("KT", self.KT, n, positive=True, allow_zero=True),
+            KS=_vector("KS", self.KS, n, positive=True, allow_zero=True),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class InteractionFrames:
+    """Names of the model frames where the ports are (seed 000, §2.3, Fig. 2.6).
+
+    Parameters
+    ----------
+    operator : str
+        Frame of the operator's force/torque sensor (on link 4 for the KUKA LWR).
+    end_effector : str
+        Frame of the environment's force/torque sensor at the end effector.
+    wrist_center : str
+        Frame at the spherical-wrist centre, attached to the last link; its Jacobian's
+        pseudo-inverse resolves the redundancy.
+    """
+
+    operator: str
+    end_effector: str
+    wrist_center: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class ElasticJointLinearization:
+    """Zero-velocity linearization of an elastic-joint robot at q (seed 000, eqs. 2.44–2.46).
+
+    All matrices are n x n (joint space) except the Jacobians, 6 x n with the linear
+    velocity first, expressed in the world frame at the frame's origin.
+
+    Attributes
+    ----------
+    q : ndarray, shape (n,)
+        Configuration (rad).
+    M : ndarray
+        Link inertia M(q) (kg·m²).
+    D1, D2 : ndarray
+        Joint damping (N·m·s/rad) and the Coriolis matrix, zero at rest.
+    K, B : ndarray
+        Joint stiffness (N·m/rad) and rotor inertia (kg·m²), diagonal.
+    KP, KD, KT, KS : ndarray
+        Joint-controller gains, diagonal (eq. 2.40).
+    gravity_stiffness : ndarray
+        ∂g/∂q at q (N·m/rad); the seed's linearization omits it (gravity compensated).
+    J_operator, J_end_effector, J_wrist_center : ndarray, shape (6, n)
+        Frame Jacobians of the three ports.
+    """
+
+    q: NDArray
+    M: NDArray
+    D1: NDArray
+    D2: NDArray
+    K: NDArray
+    B: NDArray
+    KP: NDArray
+    KD: NDArray
+    KT: NDArray
+    KS: NDArray
+    gravity_stiffness: NDArray
+    J_operator: NDArray
+    J_end_effector: NDArray
+    J_wrist_center: NDArray
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.M.shape[0]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ElasticJointRobot:
+    """Serial robot with elastic joints and a KUKA-style joint controller (seed 000, app. 2.9.1).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Rigid-body model with n revolute joints (nq = nv = n).
+    stiffness : array_like, shape (n,)
+        Joint stiffness K (N·m/rad), positive.
+    damping : array_like, shape (n,)
+        Joint damping D₁ (N·m·s/rad), non-negative.
+    rotor_inertia : array_like, shape (n,)
+        Motor inertia B reflected to the link side (kg·m²), positive.
+    gains : JointControllerGains
+        Joint state-feedback gains (eq. 2.40).
+    frames : InteractionFrames
+        Frames of the operator port, the environment port and the wrist centre.
+    name : str
+        Label for reports.
+
+    Raises
+    ------
+    ParameterError
+        On a non-positive stiffness or rotor inertia, negative damping or gains, wrong lengths.
+    FrameNotFoundError
+        If a named frame is not in the model.
+    """
+
+    model: pin.Model
+    stiffness: NDArray
+    damping: NDArray
+    rotor_inertia: NDArray
+    gains: JointControllerGains
+    frames: InteractionFrames
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        n = self.model.nv
+        if self.model.nq != n:
+            raise ParameterError("only models with nq == nv (revolute or prismatic joints)")
+        object.__setattr__(
+            self, "stiffness", _vector("stiffness", self.stiffness, n, positive=True)
+        )
+        object.__setattr__(
+            self, "damping", _vector("damping", self.damping, n, positive=True, allow_zero=True)
+        )
+        object.__setattr__(
+            self, "rotor_inertia", _vector("rotor_inertia", self.rotor_inertia, n, positive=True)
+        )
+        object.__setattr__(self, "gains", self.gains.validated(n))
+        for port in ("operator", "end_effector", "wrist_center"):
+            frame = getattr(self.frames, port)
+            if not self.model.existFrame(frame):
+                known = [f.name for f in self.model.frames]
+                raise FrameNotFoundError(
+                    f"{port} frame {frame!r} is not in the model; frames are {known}"
+                )
+
+    @classmethod
+    def from_urdf(
+        cls,
+        urdf: str | Path,
+        *,
+        stiffness: ArrayLike,
+        damping: ArrayLike,
+        rotor_inertia: ArrayLike,
+        gains: JointControllerGains,
+        frames: InteractionFrames,
+        name: str = "",
+    ) -> ElasticJointRobot:
+        """Build the rigid-body part from a URDF file path or URDF XML text.
+
+        Parameters
+        ----------
+        urdf : str or Path
+            Path of a URDF file, or the URDF document itself (a string starting with "<").
+        stiffness, damping, rotor_inertia, gains, frames, name
+            As for the class.
+        """
+        text = str(urdf)
+        if text.lstrip().startswith("<"):
+            model = pin.buildModelFromXML(text)
+        else:
+            if not Path(text).is_file():
+                raise FileNotFoundError(f"URDF file not found: {text}")
+            model = pin.buildModelFromUrdf(text)
+        return cls(
+            model=model,
+            stiffness=stiffness,
+            damping=damping,
+            rotor_inertia=rotor_inertia,
+            gains=gains,
+            frames=frames,
+            name=name,
+        )
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.model.nv
+
+    @property
+    def joint_limits(self) -> tuple[NDArray, NDArray]:
+        """Lower and upper joint position limits (rad)."""
+        return np.array(self.model.lowerPositionLimit), np.array(self.model.upperPositionLimit)
+
+    def check_configuration(self, q: ArrayLike) -> NDArray:
+        """Return ``q`` as a float array after checking size, finiteness and joint limits.
+
+        Raises
+        ------
+        ConfigurationError
+            If q has the wrong size, non-finite entries or lies outside the joint limits.
+        """
+        qa = np.asarray(q, dtype=float)
+        if qa.shape != (self.n,):
+            raise ConfigurationError(f"q must have shape ({self.n},), got {qa.shape}")
+        if not np.all(np.isfinite(qa)):
+            raise ConfigurationError("q has non-finite entries")
+        lo, hi = self.joint_limits
+        out = np.flatnonzero((qa < lo - 1e-12) | (qa > hi + 1e-12))
+        if out.size:
+            joints = ", ".join(
+                f"joint {i + 1}: {qa[i]:.4f} not in [{lo[i]:.4f}, {hi[i]:.4f}]" for i in out
+            )
+            raise ConfigurationError(f"configuration outside the joint limits ({joints})")
+        return qa
+
+    def mass_matrix(self, q: ArrayLike) -> NDArray:
+        """Link inertia matrix M(q) (kg·m²), symmetric, shape (n, n)."""
+        qa = self.check_configuration(q)
+        M = pin.crba(self.model, self.model.createData(), qa)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def gravity(self, q: ArrayLike) -> NDArray:
+        """Gravity torque g(q) (N·m), shape (n,)."""
+        qa = self.check_configuration(q)
+        return np.array(pin.computeGeneralizedGravity(self.model, self.model.createData(), qa))
+
+    def gravity_stiffness(self, q: ArrayLike) -> NDArray:
+        """∂g/∂q at q (N·m/rad), shape (n, n)."""
+        qa = self.check_configuration(q)
+        return np.array(
+            pin.computeGeneralizedGravityDerivatives(self.model, self.model.createData(), qa)
+        )
+
+    def frame_jacobian(self, q: ArrayLike, frame: str) -> NDArray:
+        """Geometric Jacobian of ``frame``, [v; ω] = J q̇ in world axes at its origin, (6, n)."""
+        qa = self.check_configuration(q)
+        if not self.model.existFrame(frame):
+            raise FrameNotFoundError(f"frame {frame!r} is not in the model")
+        data = self.model.createData()
+        fid = self.model.getFrameId(frame)
+        return np.array(
+            pin.computeFrameJacobian(self.model, data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
+        )
+
+    def frame_position(self, q: ArrayLike, frame: str) -> NDArray:
+        """Position of ``frame``'s origin in the world (m), shape (3,)."""
+        qa = self.check_configuration(q)
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, qa)
+        return np.array(data.oMf[self.model.getFrameId(frame)].translation)
+
+    def joint_positions(self, q: ArrayLike) -> NDArray:
+        """World positions of the base and every joint origin (m), shape (n + 1, 3)."""
+        qa = self.check_configuration(q)
+        data = self.model.createData()
+        pin.forwardKinematics(self.model, data, qa)
+        return np.array([data.oMi[i].translation for i in range(self.model.njoints)])
+
+    def cartesian_compliance(
+        self, q: ArrayLike, frame: str | None = None, joint_stiffness: ArrayLike | None = None
+    ) -> NDArray:
+        """Cartesian compliance J K_θ⁻¹ Jᵀ (seed 000, eq. 2.36), shape (6, 6).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            Configuration (rad).
+        frame : str, optional
+            Frame of J; the end-effector port by default.
+        joint_stiffness : array_like, shape (n,), optional
+            Diagonal of K_θ (N·m/rad); the identity by default, as the seed (ERRATA item 5).
+        """
+        J = self.frame_jacobian(q, frame or self.frames.end_effector)
+        k = (
+            np.ones(self.n)
+            if joint_stiffness is None
+            else _vector("joint_stiffness", joint_stiffness, self.n, positive=True)
+        )
+        return (J / k) @ J.T
+
+    def linearize(self, q: ArrayLike) -> ElasticJointLinearization:
+        """Zero-velocity linearization at ``q`` (seed 000, eqs. 2.44–2.46).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            Configuration within the joint limits (rad).
+
+        Raises
+        ------
+        ConfigurationError
+            If q is outside the joint limits or malformed.
+        """
+        qa = self.check_configuration(q)
+        g = self.gains
+        return ElasticJointLinearization(
+            q=qa,
+            M=self.mass_matrix(qa),
+            D1=np.diag(self.damping),
+            D2=np.zeros((self.n, self.n)),
+            K=np.diag(self.stiffness),
+            B=np.diag(self.rotor_inertia),
+            KP=np.diag(g.KP),
+            KD=np.diag(g.KD),
+            KT=np.diag(g.KT),
+            KS=np.diag(g.KS),
+            gravity_stiffness=self.gravity_stiffness(qa),
+            J_operator=self.frame_jacobian(qa, self.frames.operator),
+            J_end_effector=self.frame_jacobian(qa, self.frames.end_effector),
+            J_wrist_center=self.frame_jacobian(qa, self.frames.wrist_center),
+        )

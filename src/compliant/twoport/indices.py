@@ -1,0 +1,602 @@
+"""Performance indices of a bilateral two-port (seed 000, §2.5.1–2.5.2).
+
+Every function takes per-axis 2×2 two-port frequency responses ``Y`` of shape
+(..., n_omega, 2, 2): leading axes index a parameter grid, then frequency, then the port
+matrix of eq. 2.3,
+
+    [V_o; V_e] = Y [F_o; −F_e],   Y = [[Y_oo, Y_oe], [Y_eo, Y_ee]]  (m/(N·s)),
+
+where F_o is the force the operator applies to the robot and F_e the force the robot applies
+to the environment. Impedances are force over velocity, Z = m s + c + k/s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from compliant._validation import frequency_grid
+from compliant.errors import NonFiniteError, ParameterError, ShapeError
+
+__all__ = [
+    "DEFAULT_OMEGA",
+    "amplification_cost",
+    "amplification_factor",
+    "global_cost",
+    "impedance_response",
+    "itae",
+    "normalize_costs",
+    "step_itae",
+    "transmitted_impedance",
+    "transmitted_impedance_max",
+    "transmitted_impedance_min",
+    "transparency_cost",
+    "z_width",
+]
+
+#: The seed's frequency grid for C_β and C_T: 200 points in [10⁻², 10²] rad/s (§2.5.1).
+DEFAULT_OMEGA = np.logspace(-2, 2, 200)
+
+
+def _two_port(Y: ArrayLike) -> NDArray:
+    """Return ``Y`` as a finite complex array of shape (..., n_omega, 2, 2)."""
+    try:
+        arr = np.asarray(Y, dtype=complex)
+    except (TypeError, ValueError):
+        raise ShapeError("Y must be a numeric array of shape (..., n_omega, 2, 2)") from None
+    if arr.ndim < 3 or arr.shape[-2:] != (2, 2):
+        raise ShapeError(f"Y must have shape (..., n_omega, 2, 2), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise NonFiniteError("Y has non-finite entries (NaN or inf)")
+    return arr
+
+
+def _entries(Y: ArrayLike) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Y_oo, Y_oe, Y_eo, Y_ee, each of shape (..., n_omega)."""
+    arr = _two_port(Y)
+    return arr[..., 0, 0], arr[..., 0, 1], arr[..., 1, 0], arr[..., 1, 1]
+
+
+def _divide(num: NDArray, den: NDArray) -> NDArray:
+    """num/den, complex, with inf where den = 0."""
+    safe = np.where(den == 0, 1.0, den)
+    return np.where(den == 0, np.inf + 0j, num / safe)
+
+
+def impedance_response(m: ArrayLike, c: ArrayLike, k: ArrayLike, omega: ArrayLike) -> NDArray:
+    """Impedance Z(jω) = m jω + c + k/(jω) (seed 000, eqs. 2.1–2.2, ERRATA item 1).
+
+    Parameters
+    ----------
+    m : array_like
+        Mass (kg), finite.
+    c : array_like
+        Damping (N·s/m), finite.
+    k : array_like
+        Stiffness (N/m), finite.
+    omega : array_like, shape (n_omega,)
+        Non-negative frequencies (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (*broadcast(m, c, k), n_omega), complex
+        Force over velocity (N·s/m). At ω = 0 an element with k ≠ 0 is c − j·sign(k)·∞
+        (``np.isinf`` is true; :func:`transmitted_impedance` treats it as rigid); with
+        k = 0 it is c.
+
+    Raises
+    ------
+    ParameterError
+        If m, c or k is not finite or not real.
+    ShapeError
+        If m, c and k do not broadcast, or ``omega`` is not 1-D or has negative entries.
+    NonFiniteError
+        If ``omega`` has non-finite entries.
+    """
+    w = frequency_grid(omega)
+    arrays = []
+    for name, value in (("m", m), ("c", c), ("k", k)):
+        arr = np.asarray(value)
+        if np.iscomplexobj(arr) or not np.all(np.isfinite(arr.astype(float))):
+            raise ParameterError(f"{name} must be finite and real, got {value!r}")
+        arrays.append(arr.astype(float)[..., None])
+    try:
+        mm, cc, kk = np.broadcast_arrays(*arrays)
+    except ValueError:
+        raise ShapeError("m, c and k do not broadcast together") from None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spring = np.where(kk == 0, 0.0, kk / w)  # k/ω, ±inf at ω = 0
+    Z = np.empty(np.broadcast_shapes(mm.shape, w.shape), dtype=complex)
+    Z.real = cc
+    Z.imag = mm * w - spring
+    return Z
+
+
+def transmitted_impedance(Y: ArrayLike, Z_e: ArrayLike, *, literal: bool = False) -> NDArray:
+    """Impedance Z_t = F_o/V_o felt by the operator (seed 000, eq. 2.14).
+
+    With eq. 2.3, V_e = Y_eo F_o − Y_ee F_e and F_e = Z_e V_e (2.2) give
+    F_e = Y_eo F_o/(1/Z_e + Y_ee); then V_o = Y_oo F_o − Y_oe F_e gives
+
+        Z_t = 1/(Y_oo − Y_oe Y_eo/(1/Z_e + Y_ee)) = (1 + Y_ee Z_e)/(Y_oo + det(Y) Z_e).
+
+    The seed prints "+" before Y_oe Y_eo in (2.14) but "−" in its limit (2.20); with the
+    [F_o; −F_e] of (2.3) the minus sign is the correct one, and it is used here. For a rigid
+    mass m shared by both ports, Y = [[1, 1], [1, 1]]/(m s), this gives Z_t = m s + Z_e.
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)), finite.
+    Z_e : array_like, broadcastable to (..., n_omega)
+        Environment impedance (N·s/m); 0 is free motion (Z_t = Z_tmin) and an infinite entry
+        a rigid environment (Z_t = Z_tmax).
+    literal : bool
+        If true, return the seed's printed form 1/(Y_oo + Y_oe Y_eo/(1/Z_e + Y_ee)), for
+        comparison only.
+
+    Returns
+    -------
+    ndarray, shape broadcast(Y.shape[:-2], Z_e.shape), complex
+        Z_t (N·s/m); inf where the denominator vanishes.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2) or Z_e does not broadcast against (..., n_omega).
+    NonFiniteError
+        If Y is not finite or Z_e has NaN entries.
+    """
+    Y_oo, Y_oe, Y_eo, Y_ee = _entries(Y)
+    Ze = np.asarray(Z_e, dtype=complex)
+    if np.any(np.isnan(Ze)):
+        raise NonFiniteError("Z_e has NaN entries")
+    try:
+        np.broadcast_shapes(Y_oo.shape, Ze.shape)
+    except ValueError:
+        raise ShapeError(
+            f"Z_e of shape {Ze.shape} does not broadcast against Y's (..., n_omega) = {Y_oo.shape}"
+        ) from None
+    coupling = Y_oe * Y_eo if literal else -Y_oe * Y_eo
+    d = Y_oo * Y_ee + coupling  # det(Y) for the physical sign
+    rigid = np.isinf(Ze)
+    Zf = np.where(rigid, 0.0, Ze)
+    return np.where(rigid, _divide(Y_ee, d), _divide(1 + Y_ee * Zf, Y_oo + d * Zf))
+
+
+def transmitted_impedance_min(Y: ArrayLike) -> NDArray:
+    """Z_tmin = Z_t at Z_e = 0 (free motion) = 1/Y_oo (seed 000, eq. 2.19).
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)), finite.
+
+    Returns
+    -------
+    ndarray, shape (..., n_omega), complex
+        N·s/m; inf where Y_oo = 0.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2).
+    NonFiniteError
+        If Y is not finite.
+    """
+    Y_oo = _entries(Y)[0]
+    return _divide(np.ones_like(Y_oo), Y_oo)
+
+
+def transmitted_impedance_max(Y: ArrayLike) -> NDArray:
+    """Z_tmax = Z_t as Z_e → ∞ (clamped) = 1/(Y_oo − Y_oe Y_eo/Y_ee) (seed 000, eq. 2.20).
+
+    Computed as Y_ee/det(Y), so a two-port with det(Y) = 0 exactly (e.g. a rigid mass shared
+    by both ports) gives inf rather than a large rounding artefact.
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)), finite.
+
+    Returns
+    -------
+    ndarray, shape (..., n_omega), complex
+        N·s/m; inf where det(Y) = 0.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2).
+    NonFiniteError
+        If Y is not finite.
+    """
+    Y_oo, Y_oe, Y_eo, Y_ee = _entries(Y)
+    return _divide(Y_ee, Y_oo * Y_ee - Y_oe * Y_eo)
+
+
+def z_width(Y: ArrayLike) -> NDArray:
+    """Complex Z-width Z_tmin − Z_tmax (seed 000, eq. 2.21, after Colgate and Brown).
+
+    The seed's figure of merit is its magnitude: a perfectly transparent system has
+    |Z_twidth| → ∞.
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)), finite.
+
+    Returns
+    -------
+    ndarray, shape (..., n_omega), complex
+        N·s/m; inf where exactly one of Z_tmin, Z_tmax is infinite, NaN where both are.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2).
+    NonFiniteError
+        If Y is not finite.
+    """
+    with np.errstate(invalid="ignore"):
+        return transmitted_impedance_min(Y) - transmitted_impedance_max(Y)
+
+
+def amplification_factor(Y: ArrayLike) -> NDArray:
+    """Force amplification F_e/F_o = (Y_oo − Y_eo)/(Y_oe − Y_ee) (seed 000, eq. 2.15).
+
+    Derived from (2.3) assuming V_o = V_e (steady state). The seed warns that it is
+    ill-conditioned near transparency (Y_oe ≈ Y_ee) and assesses amplification through
+    (2.16)–(2.17) instead (:func:`amplification_cost`).
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)), finite.
+
+    Returns
+    -------
+    ndarray, shape (..., n_omega), complex
+        Dimensionless; inf where Y_oe = Y_ee.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2).
+    NonFiniteError
+        If Y is not finite.
+    """
+    Y_oo, Y_oe, Y_eo, Y_ee = _entries(Y)
+    return _divide(Y_oo - Y_eo, Y_oe - Y_ee)
+
+
+def amplification_cost(Y: ArrayLike, beta: ArrayLike) -> NDArray:
+    """Amplification index C_β = mean_i |β − |Y_eo(jω_i)|/|Y_ee(jω_i)|| (seed 000, eq. 2.23).
+
+    Implements the printed formula: the ideal amplifier satisfies Y_eo = β Y_ee (2.17).
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)) on the evaluation grid (the seed uses
+        :data:`DEFAULT_OMEGA`), finite.
+    beta : array_like, broadcastable to (...)
+        Desired force amplification β (dimensionless).
+
+    Returns
+    -------
+    ndarray, shape broadcast((...), beta.shape), float
+        Dimensionless; inf if Y_ee vanishes at some frequency.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2) or beta does not broadcast against (...).
+    NonFiniteError
+        If Y or beta is not finite.
+    """
+    _, _, Y_eo, Y_ee = _entries(Y)
+    b = np.asarray(beta, dtype=float)
+    if not np.all(np.isfinite(b)):
+        raise NonFiniteError("beta has non-finite entries")
+    try:
+        np.broadcast_shapes(b.shape, Y_ee.shape[:-1])
+    except ValueError:
+        raise ShapeError(
+            f"beta of shape {b.shape} does not broadcast against Y's (...) = {Y_ee.shape[:-1]}"
+        ) from None
+    ratio = np.abs(_divide(np.abs(Y_eo), np.abs(Y_ee)))
+    return np.mean(np.abs(b[..., None] - ratio), axis=-1)
+
+
+def transparency_cost(Y: ArrayLike) -> NDArray:
+    """Transparency index C_T = mean_i ||Y_oo| − |Y_oe||Y_eo|/|Y_ee|| (seed 000, eq. 2.24).
+
+    A magnitude analogue of 1/Z_tmax (2.20): small when the clamped-environment impedance
+    is transmitted to the operator over the whole grid.
+
+    Parameters
+    ----------
+    Y : array_like, shape (..., n_omega, 2, 2)
+        Two-port frequency responses (m/(N·s)) on the evaluation grid, finite.
+
+    Returns
+    -------
+    ndarray, shape (...), float
+        m/(N·s); inf if Y_ee vanishes at some frequency.
+
+    Raises
+    ------
+    ShapeError
+        If Y is not (..., n_omega, 2, 2).
+    NonFiniteError
+        If Y is not finite.
+    """
+    Y_oo, Y_oe, Y_eo, Y_ee = _entries(Y)
+    coupling = np.abs(_divide(np.abs(Y_oe) * np.abs(Y_eo), np.abs(Y_ee)))
+    return np.mean(np.abs(np.abs(Y_oo) - coupling), axis=-1)
+
+
+def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = False) -> NDArray:
+    """ITAE ∫ t |y(t) − y_sp| dt by the trapezoid rule (seed 000, eqs. 2.22 and 2.25).
+
+    The error ε is measured against the step response's set point. For the seed's index C_I,
+    computed on Y_eo, that is its DC gain Y_eo(0): the steady-state environment velocity per
+    newton of operator force (see :func:`step_itae`).
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Strictly increasing sample times (s); the integral runs from t[0] (normally 0) to
+        t[-1] = τ (the seed uses τ = 1 s).
+    y : array_like, shape (..., n_t)
+        Responses sampled at ``t``, finite.
+    set_point : array_like, broadcastable to (...)
+        Set point y_sp of each response (units of y), finite.
+    normalize : bool
+        If true, divide the error by |y_sp| (dimensionless error, ITAE in s²).
+
+    Returns
+    -------
+    ndarray, shape broadcast((...), set_point.shape), float
+        ITAE in (units of y)·s², or s² if ``normalize``.
+
+    Raises
+    ------
+    ShapeError
+        If ``t`` is not 1-D with at least 2 strictly increasing samples, or y's last axis
+        does not match it, or set_point does not broadcast against (...).
+    NonFiniteError
+        If t, y or set_point has non-finite entries.
+    ParameterError
+        If ``normalize`` and a set point is 0.
+    """
+    tt = np.asarray(t, dtype=float)
+    yy = np.asarray(y, dtype=float)
+    sp = np.asarray(set_point, dtype=float)
+    if tt.ndim != 1 or tt.size < 2 or np.any(np.diff(tt) <= 0):
+        raise ShapeError("t must be a 1-D array of at least 2 strictly increasing times")
+    if yy.ndim == 0 or yy.shape[-1] != tt.size:
+        raise ShapeError(f"y must have shape (..., {tt.size}) to match t, got {yy.shape}")
+    for name, arr in (("t", tt), ("y", yy), ("set_point", sp)):
+        if not np.all(np.isfinite(arr)):
+            raise NonFiniteError(f"{name} has non-finite entries")
+    try:
+        np.broadcast_shapes(sp.shape, yy.shape[:-1])
+    except ValueError:
+        raise ShapeError(
+            f"set_point of shape {sp.shape} does not broadcast against y's (...) = {yy.shape[:-1]}"
+        ) from None
+    error = np.abs(yy - sp[..., None])
+    if normalize:
+        if np.any(sp == 0):
+            raise ParameterError("normalize=True needs non-zero set points")
+        error = error / np.abs(sp)[..., None]
+    return np.trapezoid(tt * error, tt, axis=-1)
+
+
+def _systems(system: control.LTI | Sequence[control.LTI] | NDArray) -> NDArray:
+    """The system(s) as an object array: shape () for one, (n,) for a list or tuple."""
+    if isinstance(system, np.ndarray):
+        return system
+    several = isinstance(system, list | tuple)
+    items = list(system) if several else [system]
+    out = np.empty(len(items), dtype=object)
+    for i, item in enumerate(items):  # element-wise: LTI objects support indexing
+        out[i] = item
+    return out if several else out.reshape(())
+
+
+def step_itae(
+    system: control.LTI | Sequence[control.LTI] | NDArray,
+    tau: float = 1.0,
+    n_samples: int = 2001,
+    set_point: ArrayLike | None = None,
+    *,
+    normalize: bool = False,
+) -> NDArray:
+    """ITAE of the unit-step response over [0, τ] (seed 000, eq. 2.25).
+
+    Each system's step response is simulated by :func:`control.step_response` on a uniform
+    grid of ``n_samples`` points and integrated by :func:`itae`.
+
+    Parameters
+    ----------
+    system : control.LTI or sequence of control.LTI
+        Continuous-time SISO system(s), e.g. Y_eo(s) (m/(N·s)); a list or object array of
+        systems gives one ITAE per system.
+    tau : float
+        Upper bound τ of the time range (s), > 0; the seed uses 1 s.
+    n_samples : int
+        Number of time samples, ≥ 2.
+    set_point : array_like, optional
+        Set point of each response, broadcastable to the shape of ``system``; by default
+        each system's DC gain.
+    normalize : bool
+        If true, divide the error by |set point| (ITAE in s²).
+
+    Returns
+    -------
+    ndarray, shape of ``system`` (() for one system), float
+        ITAE in (output units)·s², or s² if ``normalize``.
+
+    Raises
+    ------
+    TypeError
+        If an entry of ``system`` is not a python-control LTI system.
+    ShapeError
+        If a system is not SISO.
+    ParameterError
+        If ``tau`` or ``n_samples`` is out of range, or a default set point (DC gain) is not
+        finite (a pole at s = 0): pass ``set_point`` explicitly.
+    """
+    systems = _systems(system)
+    if not np.isfinite(tau) or tau <= 0:
+        raise ParameterError(f"tau must be a finite positive time (s), got {tau!r}")
+    if int(n_samples) != n_samples or n_samples < 2:
+        raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+    for sys in systems.flat:
+        if not isinstance(sys, control.LTI):
+            raise TypeError(f"system must be a python-control LTI system, got {type(sys)}")
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            raise ShapeError(f"system must be SISO, got {sys.noutputs}x{sys.ninputs}")
+    t = np.linspace(0.0, tau, int(n_samples))
+    y = np.array([control.step_response(sys, T=t).outputs for sys in systems.flat])
+    y = y.reshape(*systems.shape, t.size)
+    if set_point is None:
+        set_point = np.array([np.real(control.dcgain(sys)) for sys in systems.flat])
+        set_point = set_point.reshape(systems.shape)
+        if not np.all(np.isfinite(set_point)):
+            raise ParameterError(
+                "the DC gain is not finite (pole at s = 0); pass set_point explicitly"
+            )
+    return itae(t, y, set_point, normalize=normalize)
+
+
+def _abs_costs(name: str, costs: ArrayLike, valid: ArrayLike | None) -> tuple[NDArray, NDArray]:
+    """|costs| as floats and the boolean mask of entries to use, broadcast to costs' shape."""
+    c = np.abs(np.asarray(costs, dtype=float))
+    if valid is None:
+        mask = np.ones(c.shape, dtype=bool)
+    else:
+        v = np.asarray(valid)
+        if v.dtype != bool:
+            raise ShapeError(f"valid must be a boolean mask, got dtype {v.dtype}")
+        try:
+            mask = np.broadcast_to(v, c.shape)
+        except ValueError:
+            raise ShapeError(
+                f"valid of shape {v.shape} does not broadcast to {name} of shape {c.shape}"
+            ) from None
+    if not np.all(np.isfinite(c[mask])):
+        raise NonFiniteError(
+            f"{name} has non-finite entries among the valid sets; mark them invalid"
+        )
+    return c, mask
+
+
+def normalize_costs(
+    costs: ArrayLike | Sequence[ArrayLike],
+    valid: ArrayLike | Sequence[ArrayLike] | None = None,
+) -> NDArray | list[NDArray]:
+    """Unity-based normalization (|C| − C_min)/(C_max − C_min) (seed 000, eqs. 2.27–2.28).
+
+    C_min = min |C| and C_max = max |C| are taken over the valid entries only (e.g. the
+    complementary-stable parameter sets); invalid entries become NaN. Given a list or tuple
+    of cost arrays (one per controller structure), all are normalized on the common
+    C_min, C_max of eqs. 2.30–2.31 so that their costs compare. If all valid costs are equal,
+    they normalize to 0.
+
+    Parameters
+    ----------
+    costs : array_like or sequence of array_like
+        Costs of every parameter set (any shape), or one such array per controller.
+    valid : array_like of bool or sequence of them, optional
+        Mask of the entries to use, broadcastable to each cost array; by default all.
+
+    Returns
+    -------
+    ndarray or list of ndarray
+        Normalized costs in [0, 1] (NaN where invalid), with the shape of ``costs`` (a list
+        if ``costs`` is a list or tuple).
+
+    Raises
+    ------
+    ShapeError
+        If a mask is not boolean or does not broadcast, or the number of masks differs from
+        the number of cost arrays.
+    NonFiniteError
+        If a valid cost is not finite.
+    ParameterError
+        If no entry is valid.
+    """
+    several = isinstance(costs, list | tuple)
+    arrays = list(costs) if several else [costs]
+    if valid is None:
+        masks = [None] * len(arrays)
+    elif several:
+        if not isinstance(valid, list | tuple) or len(valid) != len(arrays):
+            raise ShapeError("valid must be a sequence with one mask per cost array")
+        masks = list(valid)
+    else:
+        masks = [valid]
+    pairs = [
+        _abs_costs(f"costs[{i}]" if several else "costs", c, m)
+        for i, (c, m) in enumerate(zip(arrays, masks, strict=True))
+    ]
+    used = np.concatenate([c[m].ravel() for c, m in pairs])
+    if used.size == 0:
+        raise ParameterError("no valid cost to normalize over")
+    lo, hi = used.min(), used.max()
+    span = hi - lo if hi > lo else 1.0
+    out = [np.where(m, (c - lo) / span, np.nan) for c, m in pairs]
+    return out if several else out[0]
+
+
+def global_cost(
+    c_beta: ArrayLike | Sequence[ArrayLike],
+    c_t: ArrayLike | Sequence[ArrayLike],
+    c_i: ArrayLike | Sequence[ArrayLike],
+    weights: ArrayLike = (1.0, 1.0, 1.0),
+    valid: ArrayLike | Sequence[ArrayLike] | None = None,
+) -> NDArray | list[NDArray]:
+    """Global cost C = w_β C̄_β + w_T C̄_T + w_I C̄_I of normalized costs (seed 000, eq. 2.26).
+
+    Each index is normalized by :func:`normalize_costs` over the valid sets. Lists or tuples
+    (one array per controller structure) are normalized on common minima and maxima
+    (eqs. 2.30–2.31) and give one global-cost array per controller.
+
+    Parameters
+    ----------
+    c_beta, c_t, c_i : array_like or sequence of array_like
+        Amplification, transparency and ITAE costs of every parameter set, of one shape (or
+        one such array per controller).
+    weights : array_like, shape (3,)
+        w = [w_β, w_T, w_I], finite and ≥ 0; the seed's Fig. 2.11 uses [1, 1, 1].
+    valid : array_like of bool or sequence of them, optional
+        Mask of the sets to use (e.g. complementary stable); invalid sets get NaN.
+
+    Returns
+    -------
+    ndarray or list of ndarray
+        Global costs in [0, w_β + w_T + w_I], NaN where invalid.
+
+    Raises
+    ------
+    ParameterError
+        If ``weights`` is not three finite non-negative numbers, or no set is valid.
+    ShapeError
+        If the costs or masks do not match.
+    NonFiniteError
+        If a valid cost is not finite.
+    """
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (3,) or not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise ParameterError(f"weights must be three finite numbers >= 0, got {weights!r}")
+    parts = [normalize_costs(c, valid) for c in (c_beta, c_t, c_i)]
+    if isinstance(c_beta, list | tuple):
+        return [w[0] * b + w[1] * t + w[2] * i for b, t, i in zip(*parts, strict=True)]
+    return w[0] * parts[0] + w[1] * parts[1] + w[2] * parts[2]

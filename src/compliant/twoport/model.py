@@ -1,0 +1,561 @@
+"""Bilateral two-port of one elastic-joint robot with operator and environment ports.
+
+Derivation (``docs/twoport.md``, seed 000, app. 2.9.1 with ERRATA items 1–2): with the
+Laplace-domain link and motor equations (2.44–2.45) and the joint controller (2.46–2.49),
+
+    A₁ θ = A₄ q + K_P θ_d,   A₂ q = A₃ θ + τ_ext,   τ_ext = J_oᵀ F_o − J_eᵀ F_e,
+
+A₁ = B s² + (D₁ + K_D + K_S K) s + K + K_P + K_T K, A₂ = M s² + D₁ s + K (+ ∂g/∂q),
+A₃ = D₁ s + K, A₄ = (D₁ + K_S K) s + K + K_T K. The outer loop commands
+θ_d = (1/s) J_w⁺ v_d with v_d = G_o F_o + G_e (−F_e) (Fig. 2.3). With P = A₂ − A₃ A₁⁻¹ A₄ and
+the stacked Jacobian J = [J_o; J_e], the port velocities V = J s q give
+
+    Y(s) = s J P⁻¹ Jᵀ + J P⁻¹ A₃ A₁⁻¹ K_P J_w⁺ [G_o I, G_e I] = Y₀(s) + N(s) [G_o I, G_e I],
+
+affine in the regulators. Per Cartesian axis, the 2×2 two-port is Y₀ₓ + nₓ [g_o, g_e] with nₓ
+one column of N: a rank-one update that is evaluated for whole parameter grids at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Literal
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from compliant._validation import frequency_grid
+from compliant.controllers import Regulator
+from compliant.errors import ParameterError, ShapeError
+from compliant.robots.elastic_joint import ElasticJointLinearization, ElasticJointRobot
+
+__all__ = ["AXES", "OuterLoop", "ReducedModel", "TwoPort", "TwoPortBasis"]
+
+#: Cartesian axes of a port: translations then rotations.
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+def _axis_index(axis: int | str) -> int:
+    if isinstance(axis, str):
+        if axis not in AXES:
+            raise ShapeError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
+        return AXES.index(axis)
+    if axis not in range(6):
+        raise ShapeError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
+    return int(axis)
+
+
+@dataclass(frozen=True, kw_only=True)
+class OuterLoop:
+    """How the force loop runs: continuous (the seed) or sampled as on the real robot.
+
+    Sampled: the regulators run at ``sample_time`` (Tustin discretization), the desired
+    joint velocity is integrated by forward Euler and held (zero-order hold) — together exactly
+    one sample of delay on the integrated path, s·T/(e^{sT} − 1) · (1 − e^{−sT})/(sT) = e^{−sT}
+    — plus ``delay_samples`` samples of computation delay. The force sensors have first-order
+    low-pass filters of bandwidth ``force_filter_bandwidth``. The frequency response carries the
+    delay exactly (aliasing of the sampled loop is neglected: ω ≪ π/T); the state space uses a
+    Padé approximation of order ``pade_order``.
+
+    Parameters
+    ----------
+    sample_time : float or None
+        Outer-loop period (s); ``None`` for the continuous loop of the seed.
+    delay_samples : int
+        Computation delay in samples (sampled loop only).
+    force_filter_bandwidth : float or None
+        Bandwidth of the sensors' low-pass filters (rad/s); ``None`` for no filter.
+    pade_order : int
+        Order of the Padé approximation of the delay in :meth:`TwoPort.state_space`.
+    """
+
+    sample_time: float | None = None
+    delay_samples: int = 1
+    force_filter_bandwidth: float | None = None
+    pade_order: int = 3
+
+    def __post_init__(self) -> None:
+        if self.sample_time is not None and not (
+            np.isfinite(self.sample_time) and self.sample_time > 0
+        ):
+            raise ParameterError(f"sample_time must be positive, got {self.sample_time}")
+        if self.delay_samples < 0:
+            raise ParameterError("delay_samples must be non-negative")
+        if self.force_filter_bandwidth is not None and not (
+            np.isfinite(self.force_filter_bandwidth) and self.force_filter_bandwidth > 0
+        ):
+            raise ParameterError("force_filter_bandwidth must be positive")
+        if self.pade_order < 1:
+            raise ParameterError("pade_order must be at least 1")
+
+    @property
+    def delay(self) -> float:
+        """Total pure delay of the regulator path (s)."""
+        if self.sample_time is None:
+            return 0.0
+        return (self.delay_samples + 1) * self.sample_time
+
+    def path_response(self, omega: ArrayLike) -> NDArray:
+        """Delay and filter factor of the regulator path at s = jω, shape (n_omega,)."""
+        s = 1j * frequency_grid(omega)
+        out = np.exp(-s * self.delay)
+        if self.force_filter_bandwidth is not None:
+            out = out * self.force_filter_bandwidth / (s + self.force_filter_bandwidth)
+        return out
+
+    def regulator_response(self, regulator: Regulator, omega: ArrayLike) -> NDArray:
+        """The regulator's response as run by this loop, shape (*batch, n_omega)."""
+        if self.sample_time is None:
+            return regulator.frequency_response(omega)
+        return regulator.discrete_frequency_response(omega, self.sample_time)
+
+    def path_state_space(self) -> control.StateSpace:
+        """SISO realization of the path factor (Padé delay and filter)."""
+        sys = control.ss([], [], [], [[1.0]])
+        if self.delay > 0:
+            num, den = control.pade(self.delay, self.pade_order)
+            sys = control.ss(control.tf(num, den))
+        if self.force_filter_bandwidth is not None:
+            w = self.force_filter_bandwidth
+            sys = control.ss(control.tf([w], [1.0, w])) * sys
+        return sys
+
+
+@dataclass(frozen=True, kw_only=True)
+class TwoPortBasis:
+    """The regulator-independent part of a two-port on a frequency grid.
+
+    Y(jω) = Y₀(jω) + N(jω) p(jω) [G_o(jω) I, G_e(jω) I], p the outer loop's path factor.
+
+    Attributes
+    ----------
+    omega : ndarray, shape (n_omega,)
+        Frequencies (rad/s).
+    Y0 : ndarray, shape (n_omega, 12, 12)
+        Two-port with the regulators off (m/(N·s)).
+    N : ndarray, shape (n_omega, 12, 6)
+        Velocity response to the desired wrist-centre velocity v_d.
+    path : ndarray, shape (n_omega,)
+        Delay and filter factor of the regulator path.
+    """
+
+    omega: NDArray
+    Y0: NDArray
+    N: NDArray
+    path: NDArray
+
+    def axis_response(self, g_o: ArrayLike, g_e: ArrayLike, axis: int | str) -> NDArray:
+        """Per-axis 2×2 two-port for regulator responses ``g_o``, ``g_e`` (§2.4).
+
+        Parameters
+        ----------
+        g_o, g_e : array_like, shape (..., n_omega)
+            Operator and environment regulator responses on :attr:`omega`, broadcastable.
+        axis : int or str
+            "x", "y", "z" (translations) or "rx", "ry", "rz".
+
+        Returns
+        -------
+        ndarray, shape (..., n_omega, 2, 2)
+            [[Y_oo, Y_oe], [Y_eo, Y_ee]] of that axis.
+        """
+        k = _axis_index(axis)
+        idx = [k, 6 + k]
+        Y0 = self.Y0[:, idx][:, :, idx]
+        n = self.N[:, idx, k] * self.path[:, None]
+        go, ge = np.broadcast_arrays(np.asarray(g_o), np.asarray(g_e))
+        if go.shape[-1] != self.omega.size:
+            raise ShapeError(f"regulator responses must end with n_omega = {self.omega.size}")
+        g = np.stack([go, ge], axis=-1)  # (..., n_omega, 2)
+        return Y0 + n[..., :, None] * g[..., None, :]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReducedModel:
+    """A balanced-truncation reduction of a two-port model (seed 000, app. 2.9.2).
+
+    Attributes
+    ----------
+    system, full : control.StateSpace
+        Reduced and full (minimal) models.
+    hankel_singular_values : ndarray
+        Of the full minimal model.
+    n_removed : int
+        States removed (Hankel singular values below the threshold).
+    stable : bool
+        Whether the reduced model is asymptotically stable.
+    max_relative_error : float
+        max over ω of ‖Y_red − Y‖₂ / ‖Y‖₂ on the check grid.
+    """
+
+    system: control.StateSpace
+    full: control.StateSpace
+    hankel_singular_values: NDArray
+    n_removed: int
+    stable: bool
+    max_relative_error: float
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class TwoPort:
+    """The 12×12 force-to-velocity two-port of one robot (seed 000, eq. 2.3, app. 2.9.1).
+
+    Parameters
+    ----------
+    linearization : ElasticJointLinearization
+        The robot at the configuration.
+    regulator_o, regulator_e : Regulator
+        Operator and environment regulators G_o, G_e, applied to each Cartesian axis; their
+        parameters may be arrays (a whole grid at once).
+    outer_loop : OuterLoop
+        Continuous (seed) or sampled outer loop.
+    variant : {"physical", "seed"}
+        "physical": the single-robot derivation above. "seed": the printed (2.58)–(2.65),
+        q_tot = q_o + q_e and V = J q_tot, kept for comparison (ERRATA item 2).
+    include_gravity_stiffness : bool
+        Add ∂g/∂q to A₂ (the seed assumes it compensated).
+    """
+
+    linearization: ElasticJointLinearization
+    regulator_o: Regulator
+    regulator_e: Regulator
+    outer_loop: OuterLoop = field(default_factory=OuterLoop)
+    variant: Literal["physical", "seed"] = "physical"
+    include_gravity_stiffness: bool = False
+
+    def __post_init__(self) -> None:
+        if self.variant not in ("physical", "seed"):
+            raise ShapeError(f"variant must be 'physical' or 'seed', got {self.variant!r}")
+        try:
+            np.broadcast_shapes(self.regulator_o.batch_shape, self.regulator_e.batch_shape)
+        except ValueError:
+            raise ShapeError(
+                f"regulator parameter grids do not broadcast: {self.regulator_o.batch_shape} "
+                f"and {self.regulator_e.batch_shape}"
+            ) from None
+
+    @classmethod
+    def from_robot(
+        cls,
+        robot: ElasticJointRobot,
+        q: ArrayLike,
+        *,
+        regulator_o: Regulator,
+        regulator_e: Regulator | None = None,
+        amplification: float = 5.0,
+        outer_loop: OuterLoop | None = None,
+        variant: Literal["physical", "seed"] = "physical",
+        include_gravity_stiffness: bool = False,
+    ) -> TwoPort:
+        """Linearize ``robot`` at ``q`` and form its two-port.
+
+        Parameters
+        ----------
+        robot : ElasticJointRobot
+        q : array_like, shape (n,)
+            Configuration within the joint limits (rad).
+        regulator_o : Regulator
+            Operator regulator G_o (β_o = 1 in its gain).
+        regulator_e : Regulator, optional
+            Environment regulator; by default ``regulator_o.scaled(1 / amplification)``
+            (β_e = β_o / amplification, §2.5.2).
+        amplification : float
+            Force amplification β_o/β_e used for the default ``regulator_e``.
+        outer_loop : OuterLoop, optional
+            Continuous by default.
+        variant, include_gravity_stiffness
+            As for the class.
+        """
+        if regulator_e is None:
+            if not (np.isfinite(amplification) and amplification > 0):
+                raise ParameterError(f"amplification must be positive, got {amplification}")
+            regulator_e = regulator_o.scaled(1.0 / amplification)
+        return cls(
+            linearization=robot.linearize(q),
+            regulator_o=regulator_o,
+            regulator_e=regulator_e,
+            outer_loop=outer_loop or OuterLoop(),
+            variant=variant,
+            include_gravity_stiffness=include_gravity_stiffness,
+        )
+
+    # -- joint-space building blocks --------------------------------------------------------
+
+    @cached_property
+    def _stacked_jacobian(self) -> NDArray:
+        lin = self.linearization
+        return np.vstack([lin.J_operator, lin.J_end_effector])
+
+    @cached_property
+    def _redundancy_resolution(self) -> NDArray:
+        """J_w⁺, the pseudo-inverse of the wrist-centre Jacobian (§2.3), shape (n, 6)."""
+        return np.linalg.pinv(self.linearization.J_wrist_center)
+
+    def _polynomial_blocks(self, s: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        lin = self.linearization
+        s = s[:, None, None]
+        K, D1 = lin.K, lin.D1
+        A1 = lin.B * s**2 + (D1 + lin.KD + lin.KS @ K) * s + K + lin.KP + lin.KT @ K
+        A2 = lin.M * s**2 + (D1 + lin.D2) * s + K
+        if self.include_gravity_stiffness:
+            A2 = A2 + lin.gravity_stiffness
+        A3 = D1 * s + K
+        A4 = (D1 + lin.KS @ K) * s + K + lin.KT @ K
+        return A1, A2, A3, A4
+
+    def basis(self, omega: ArrayLike) -> TwoPortBasis:
+        """Precompute the regulator-independent part on ``omega`` (one batched solve per ω).
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_omega,)
+            Frequencies (rad/s), positive.
+        """
+        w = frequency_grid(omega)
+        if np.any(w == 0):
+            raise ShapeError("omega must be positive (the seed variant has a pole at s = 0)")
+        s = 1j * w
+        A1, A2, A3, A4 = self._polynomial_blocks(s)
+        J = self._stacked_jacobian
+        KP_R = self.linearization.KP @ self._redundancy_resolution
+        A1inv_A4 = np.linalg.solve(A1, A4)
+        if self.variant == "physical":
+            P = A2 - A3 @ A1inv_A4
+            rhs = np.concatenate(
+                [
+                    np.broadcast_to(J.T, (w.size, *J.T.shape)),
+                    A3 @ np.linalg.solve(A1, np.broadcast_to(KP_R, (w.size, *KP_R.shape))),
+                ],
+                axis=-1,
+            )
+            X = np.linalg.solve(P, rhs)
+            Y0 = s[:, None, None] * (J @ X[..., : J.shape[0]])
+            N = J @ X[..., J.shape[0] :]
+        else:  # the printed (2.60)–(2.65)
+            A1_A3inv = np.swapaxes(
+                np.linalg.solve(np.swapaxes(A3, 1, 2), np.swapaxes(A1, 1, 2)), 1, 2
+            )
+            Pp = A1_A3inv @ A2 - A4
+            rhs = np.concatenate(
+                [
+                    -2.0 * A1_A3inv @ J.T,
+                    np.broadcast_to(KP_R, (w.size, *KP_R.shape)) / s[:, None, None],
+                ],
+                axis=-1,
+            )
+            X = np.linalg.solve(Pp, rhs)
+            Y0 = J @ X[..., : J.shape[0]]
+            N = J @ X[..., J.shape[0] :]
+        return TwoPortBasis(omega=w, Y0=Y0, N=N, path=self.outer_loop.path_response(w))
+
+    # -- frequency responses ----------------------------------------------------------------
+
+    def _regulator_responses(self, w: NDArray) -> tuple[NDArray, NDArray]:
+        return (
+            self.outer_loop.regulator_response(self.regulator_o, w),
+            self.outer_loop.regulator_response(self.regulator_e, w),
+        )
+
+    def frequency_response(self, omega: ArrayLike) -> NDArray:
+        """Full two-port Y(jω), shape (*batch, n_omega, 12, 12) (eq. 2.3).
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_omega,)
+            Frequencies (rad/s), positive.
+        """
+        b = self.basis(omega)
+        go, ge = np.broadcast_arrays(*self._regulator_responses(b.omega))
+        Npath = b.N * b.path[:, None, None]
+        eye = np.eye(6)
+        G = np.concatenate([go[..., None, None] * eye, ge[..., None, None] * eye], axis=-1)
+        return b.Y0 + Npath @ G
+
+    def axis_response(self, omega: ArrayLike, axis: int | str) -> NDArray:
+        """Per-axis 2×2 two-port (pseudo-decoupling, §2.4), shape (*batch, n_omega, 2, 2).
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_omega,)
+            Frequencies (rad/s), positive.
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+        """
+        b = self.basis(omega)
+        return b.axis_response(*self._regulator_responses(b.omega), axis)
+
+    # -- state space --------------------------------------------------------------------------
+
+    def _mechanical_state_space(self) -> control.StateSpace:
+        """Robot + joint controller: inputs [τ_ext; θ̇_d], outputs V = J q̇ (physical variant).
+
+        States δ = θ − q, ε = θ − θ_d, q̇, θ̇: without gravity stiffness the dynamics depend on
+        positions only through these differences, so the realization has no pole at s = 0
+        (the integrator of the redundancy resolution is absorbed in ε). With gravity stiffness
+        θ_d is kept as a state and q = θ_d + ε − δ.
+        """
+        lin = self.linearization
+        n = lin.n
+        K, D1 = lin.K, lin.D1
+        Minv, Binv = np.linalg.inv(lin.M), np.linalg.inv(lin.B)
+        Z, eye = np.zeros((n, n)), np.eye(n)
+        # τ_m = −K_P ε − K_D θ̇ − K_T K δ − K_S K (θ̇ − q̇)
+        mot_delta = -K - lin.KT @ K
+        mot_dq, mot_dth = D1 + lin.KS @ K, -D1 - lin.KD - lin.KS @ K
+        A = np.block(
+            [
+                [Z, Z, -eye, eye],
+                [Z, Z, Z, eye],
+                [Minv @ K, Z, -Minv @ D1, Minv @ D1],
+                [Binv @ mot_delta, -Binv @ lin.KP, Binv @ mot_dq, Binv @ mot_dth],
+            ]
+        )
+        B = np.block([[Z, Z], [Z, -eye], [Minv, Z], [Z, Z]])
+        if self.include_gravity_stiffness:
+            Gq = Minv @ lin.gravity_stiffness  # q = θ_d + ε − δ
+            A = np.block([[A, np.zeros((4 * n, n))], [np.zeros((n, 5 * n))]])
+            A[2 * n : 3 * n, :n] += Gq
+            A[2 * n : 3 * n, n : 2 * n] -= Gq
+            A[2 * n : 3 * n, 4 * n :] -= Gq
+            B = np.vstack([B, np.hstack([Z, eye])])
+        J = self._stacked_jacobian
+        C = np.zeros((12, A.shape[0]))
+        C[:, 2 * n : 3 * n] = J
+        return control.ss(A, B, C, np.zeros((12, 2 * n)))
+
+    def _state_space(self, ports: list[int]) -> control.StateSpace:
+        """Y(s) restricted to the port channels ``ports`` (indices into the 12 channels)."""
+        if self.variant != "physical":
+            raise ShapeError("state_space is available for the physical variant only")
+        for name, reg in (("regulator_o", self.regulator_o), ("regulator_e", self.regulator_e)):
+            if reg.batch_shape != ():
+                raise ShapeError(
+                    f"{name} holds a parameter grid {reg.batch_shape}; pick one set with .at(index)"
+                )
+        n = self.linearization.n
+        mech = self._mechanical_state_space()[ports, :]
+        torque_path = mech[:, :n] * self._stacked_jacobian[ports].T
+        path = self.outer_loop.path_state_space()
+        g = {"o": self.regulator_o.state_space() * path, "e": self.regulator_e.state_space() * path}
+        regulators = control.append(*[g["o"] if p < 6 else g["e"] for p in ports])
+        # v_d = G_o F_o + G_e (−F_e): channel p drives wrist-centre axis p mod 6.
+        select = np.zeros((6, len(ports)))
+        select[[p % 6 for p in ports], range(len(ports))] = 1.0
+        command = mech[:, n:] * (self._redundancy_resolution @ select) * regulators
+        return torque_path + command
+
+    def state_space(self) -> control.StateSpace:
+        """Y(s) as a python-control system, 12 inputs [F_o; −F_e], 12 outputs [V_o; V_e].
+
+        Physical variant only; regulators must be scalar (one parameter set). The sampled
+        loop's delay is a Padé approximation (:class:`OuterLoop`).
+        """
+        return self._state_space(list(range(12)))
+
+    def axis_state_space(self, axis: int | str) -> control.StateSpace:
+        """The per-axis 2×2 two-port as a python-control system (only its own regulators).
+
+        Parameters
+        ----------
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+        """
+        k = _axis_index(axis)
+        return self._state_space([k, 6 + k])
+
+    def step_response_eo(
+        self, axis: int | str = "z", tau: float = 1.0, n_samples: int = 1001
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        """Step response of Y_eo (operator force → environment-port velocity) per parameter set.
+
+        Y_eo = H₁ + H₂ g_o with H₁ the mechanical path and H₂ the regulator path of the axis.
+        For structures whose overall gain is one parameter (the admittance), the response is
+        simulated once per distinct value of the other parameters and scaled.
+
+        Parameters
+        ----------
+        axis : int or str
+            Cartesian axis, "z" by default.
+        tau : float
+            Time horizon (s), the seed's τ = 1 s (eq. 2.25).
+        n_samples : int
+            Uniform time samples on [0, τ].
+
+        Returns
+        -------
+        t : ndarray, shape (n_samples,)
+        y : ndarray, shape (*batch, n_samples)
+            Velocity response to a unit force step (m/s per N).
+        set_point : ndarray, shape (*batch,)
+            Y_eo(0), the steady-state value the ITAE error is measured against.
+        """
+        if self.variant != "physical":
+            raise ShapeError("time responses are available for the physical variant only")
+        k = _axis_index(axis)
+        n = self.linearization.n
+        t = np.linspace(0.0, tau, n_samples)
+        mech = self._mechanical_state_space()[[6 + k], :]
+        H1 = mech[:, :n] * self._stacked_jacobian[[k]].T
+        H2 = mech[:, n:] * self._redundancy_resolution[:, [k]] * self.outer_loop.path_state_space()
+        y1 = np.asarray(control.step_response(H1, T=t).outputs).reshape(-1)
+        reg = self.regulator_o
+        shape = reg.batch_shape
+        params = {name: np.broadcast_to(v, shape) for name, v in reg.parameters().items()}
+        gains = reg._gain_parameters
+        scale = np.ones(shape)
+        if len(gains) == 1:
+            scale = params[gains[0]].astype(float)
+            params[gains[0]] = np.ones(shape)
+        keys = np.stack([params[name].ravel() for name in reg.parameter_names], axis=-1)
+        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+        y2 = np.empty((unique.shape[0], n_samples))
+        dc2 = np.empty(unique.shape[0])
+        h2_dc = float(np.real(H2.dcgain()))
+        for i, row in enumerate(unique):
+            one = type(reg)(**dict(zip(reg.parameter_names, row, strict=True)))
+            sys = H2 * one.state_space()
+            y2[i] = np.asarray(control.step_response(sys, T=t).outputs).reshape(-1)
+            dc2[i] = h2_dc * float(np.real(one.dc_gain()))
+        y = y1 + scale.reshape(-1, 1) * y2[inverse.ravel()]
+        set_point = float(np.real(H1.dcgain())) + scale.ravel() * dc2[inverse.ravel()]
+        return t, y.reshape(*shape, n_samples), set_point.reshape(shape)
+
+    def reduced_axis_model(
+        self, axis: int | str, threshold: float = 1e-7, omega: ArrayLike | None = None
+    ) -> ReducedModel:
+        """Balanced truncation with DC matching of one axis (seed 000, app. 2.9.2).
+
+        States with Hankel singular values below ``threshold`` are removed
+        (python-control ``balred`` with ``method="matchdc"``, slycot).
+
+        Parameters
+        ----------
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+        threshold : float
+            Absolute Hankel-singular-value threshold (the seed's 1e-7).
+        omega : array_like, optional
+            Grid for the error check (rad/s); the seed's 200 points by default.
+        """
+        full = self.axis_state_space(axis)
+        if np.any(full.poles().real >= 0):
+            raise ShapeError("balanced reduction needs a stable model; this axis model is not")
+        hsv = np.asarray(control.hsvd(full))
+        keep = int(np.sum(hsv >= threshold))
+        reduced = full if keep == full.nstates else control.balred(full, keep, method="matchdc")
+        w = np.logspace(-2, 2, 200) if omega is None else frequency_grid(omega)
+        fr_full = np.moveaxis(full.frequency_response(w).complex, -1, 0)
+        fr_red = np.moveaxis(reduced.frequency_response(w).complex, -1, 0)
+        err = np.linalg.norm(fr_red - fr_full, ord=2, axis=(1, 2)) / np.linalg.norm(
+            fr_full, ord=2, axis=(1, 2)
+        )
+        return ReducedModel(
+            system=reduced,
+            full=full,
+            hankel_singular_values=hsv,
+            n_removed=full.nstates - keep,
+            stable=bool(np.all(reduced.poles().real < 0)),
+            max_relative_error=float(err.max()),
+        )

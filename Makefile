@@ -29,6 +29,7 @@ test: $(STAMP)
 
 demo: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/compliant reproduce kazerooni --out out
+	MPLBACKEND=Agg $(VENV)/bin/compliant reproduce amplification --out out
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(LINT_PATHS)

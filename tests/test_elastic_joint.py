@@ -76,6 +76,12 @@ def test_from_urdf_file(tmp_path, arm4_q):
         )
 
 
+def test_unknown_frame_in_queries_is_rejected(arm4, arm4_q):
+    for query in (arm4.frame_position, arm4.frame_jacobian):
+        with pytest.raises(FrameNotFoundError, match="'nowhere'"):
+            query(arm4_q, "nowhere")
+
+
 def test_missing_frame_is_rejected():
     frames = InteractionFrames(operator="nope", end_effector="ee_sensor", wrist_center="wrist")
     with pytest.raises(FrameNotFoundError, match="operator frame 'nope'"):

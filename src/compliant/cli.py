@@ -14,8 +14,17 @@ def _reproduce_kazerooni(out: Path) -> list[Path]:
     return write_kazerooni_report(out / "kazerooni")
 
 
+def _reproduce_amplification(out: Path) -> list[Path]:
+    from compliant.reproduce.amplification import write_amplification_report
+
+    return write_amplification_report(out / "amplification")
+
+
 #: Reproductions available to ``compliant reproduce NAME``.
-REPRODUCTIONS: dict[str, Callable[[Path], list[Path]]] = {"kazerooni": _reproduce_kazerooni}
+REPRODUCTIONS: dict[str, Callable[[Path], list[Path]]] = {
+    "amplification": _reproduce_amplification,
+    "kazerooni": _reproduce_kazerooni,
+}
 
 
 def _parser() -> argparse.ArgumentParser:

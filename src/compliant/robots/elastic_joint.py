@@ -285,13 +285,16 @@ class ElasticJointRobot:
             pin.computeGeneralizedGravityDerivatives(self.model, self.model.createData(), qa)
         )
 
+    def _frame_id(self, frame: str) -> int:
+        if not self.model.existFrame(frame):
+            raise FrameNotFoundError(f"frame {frame!r} is not in the model")
+        return self.model.getFrameId(frame)
+
     def frame_jacobian(self, q: ArrayLike, frame: str) -> NDArray:
         """Geometric Jacobian of ``frame``, [v; ω] = J q̇ in world axes at its origin, (6, n)."""
         qa = self.check_configuration(q)
-        if not self.model.existFrame(frame):
-            raise FrameNotFoundError(f"frame {frame!r} is not in the model")
+        fid = self._frame_id(frame)
         data = self.model.createData()
-        fid = self.model.getFrameId(frame)
         return np.array(
             pin.computeFrameJacobian(self.model, data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
         )
@@ -300,8 +303,9 @@ class ElasticJointRobot:
         """Position of ``frame``'s origin in the world (m), shape (3,)."""
         qa = self.check_configuration(q)
         data = self.model.createData()
+        fid = self._frame_id(frame)
         pin.framesForwardKinematics(self.model, data, qa)
-        return np.array(data.oMf[self.model.getFrameId(frame)].translation)
+        return np.array(data.oMf[fid].translation)
 
     def joint_positions(self, q: ArrayLike) -> NDArray:
         """World positions of the base and every joint origin (m), shape (n + 1, 3)."""

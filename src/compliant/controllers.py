@@ -238,6 +238,47 @@ class Regulator(ABC):
         num, den = self._num_den()
         return control.ss(control.tf(num, den))
 
+    def realization(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Batched controllable-canonical realization (A, B, C, D) of the whole grid.
+
+        Returns
+        -------
+        A : ndarray, shape (*batch_shape, r, r)
+        B : ndarray, shape (*batch_shape, r, 1)
+        C : ndarray, shape (*batch_shape, 1, r)
+        D : ndarray, shape (*batch_shape, 1, 1)
+            r is the denominator degree, common to the grid.
+
+        Raises
+        ------
+        ShapeError
+            If the denominator degree differs across the grid (a leading coefficient that is
+            zero for some parameter sets only).
+        """
+        num, den = self._num_den()
+        shape = self.batch_shape
+        num = np.broadcast_to(num, (*shape, num.shape[-1])).astype(float)
+        den = np.broadcast_to(den, (*shape, den.shape[-1])).astype(float)
+        while den.shape[-1] > 1 and np.all(den[..., 0] == 0):
+            den = den[..., 1:]
+        if np.any(den[..., 0] == 0):
+            raise ShapeError("the denominator degree differs across the parameter grid")
+        r = den.shape[-1] - 1
+        pad = np.zeros((*shape, r + 1))
+        pad[..., r + 1 - num.shape[-1] :] = num[..., max(0, num.shape[-1] - r - 1) :]
+        a = den / den[..., :1]
+        b = pad / den[..., :1]
+        A = np.zeros((*shape, r, r))
+        A[..., 0, :] = -a[..., 1:]
+        if r > 1:
+            A[..., np.arange(1, r), np.arange(r - 1)] = 1.0
+        B = np.zeros((*shape, r, 1))
+        if r:
+            B[..., 0, 0] = 1.0
+        C = (b[..., 1:] - b[..., :1] * a[..., 1:])[..., None, :]
+        D = b[..., :1, None]
+        return A, B, C, D
+
     def scaled(self, factor: float) -> Self:
         """The same structure with its overall gain multiplied by ``factor``.
 

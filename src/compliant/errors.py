@@ -23,6 +23,7 @@ __all__ = [
     "SingularMatrixError",
     "UncontrollableError",
     "UnobservableError",
+    "UnstableNominalLoopError",
 ]
 
 
@@ -88,3 +89,7 @@ class ConfigurationError(CompliantError):
 
 class ImproperRegulatorError(CompliantError):
     """Regulator parameters make the structure improper (more zeros than poles) or undefined."""
+
+
+class UnstableNominalLoopError(CompliantError):
+    """The nominal coupled loop is unstable, so no robust-stability margin exists."""

@@ -465,6 +465,59 @@ class TwoPort:
         k = _axis_index(axis)
         return self._state_space([k, 6 + k])
 
+    def axis_realization(self, axis: int | str) -> tuple[NDArray, NDArray, NDArray]:
+        """Batched state-space realization of the per-axis two-port over the regulator grid.
+
+        The same system as :meth:`axis_state_space`, assembled with numpy for every parameter
+        set at once (states: robot and joint controller, then per port the outer-loop path and
+        the regulator). D = 0: the two-port is strictly proper.
+
+        Parameters
+        ----------
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+
+        Returns
+        -------
+        A : ndarray, shape (*batch, N, N)
+        B : ndarray, shape (*batch, N, 2)
+        C : ndarray, shape (*batch, 2, N)
+        """
+        if self.variant != "physical":
+            raise ShapeError("realizations are available for the physical variant only")
+        k = _axis_index(axis)
+        ports = [k, 6 + k]
+        n = self.linearization.n
+        mech = self._mechanical_state_space()
+        Am, Bm, Cm = mech.A, mech.B, mech.C[ports]
+        Bt = Bm[:, :n] @ self._stacked_jacobian[ports].T
+        Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
+        p = self.outer_loop.path_state_space()
+        Ap, Bp, Cp, Dp = p.A, p.B, p.C, p.D
+        go = self.regulator_o.realization()
+        ge = self.regulator_e.realization()
+        shape = np.broadcast_shapes(go[0].shape[:-2], ge[0].shape[:-2])
+        nm, npth = Am.shape[0], Ap.shape[0]
+        ro, re = go[0].shape[-1], ge[0].shape[-1]
+        i_po, i_go = nm, nm + npth
+        i_pe, i_ge = i_go + ro, i_go + ro + npth
+        N = i_ge + re
+        A = np.zeros((*shape, N, N))
+        B = np.zeros((*shape, N, 2))
+        A[..., :nm, :nm] = Am
+        for (Ag, Bg, Cg, Dg), ip, ig, r, col in ((go, i_po, i_go, ro, 0), (ge, i_pe, i_ge, re, 1)):
+            A[..., :nm, ip : ip + npth] = Bv @ Dg @ Cp
+            A[..., :nm, ig : ig + r] = Bv @ Cg
+            A[..., ip : ip + npth, ip : ip + npth] = Ap
+            A[..., ig : ig + r, ip : ip + npth] = Bg @ Cp
+            A[..., ig : ig + r, ig : ig + r] = Ag
+            B[..., :nm, col] = Bt[:, col] + (Bv @ Dg @ Dp)[..., 0]
+            B[..., ip : ip + npth, col] = Bp[:, 0]
+            B[..., ig : ig + r, col] = (Bg @ Dp)[..., 0]
+        C = np.zeros((*shape, 2, N))
+        C[..., :nm] = Cm
+        return A, B, C
+
     def step_response_eo(
         self, axis: int | str = "z", tau: float = 1.0, n_samples: int = 1001
     ) -> tuple[NDArray, NDArray, NDArray]:

@@ -1,0 +1,16 @@
+"""Exact and μ-based robust (complementary) stability margins (seed 000, §2.4, app. 2.9.2)."""
+
+from compliant.robust.exact import zero_in_rectangles, zero_witness
+from compliant.robust.margin import (
+    RobustStabilityMargin,
+    nominal_stability,
+    robust_stability_margin,
+)
+
+__all__ = [
+    "RobustStabilityMargin",
+    "nominal_stability",
+    "robust_stability_margin",
+    "zero_in_rectangles",
+    "zero_witness",
+]

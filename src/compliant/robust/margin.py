@@ -1,0 +1,556 @@
+"""Robust (complementary) stability margin of a two-port between uncertain impedances.
+
+Seed 000, §2.4 and app. 2.9.2. The margin is the largest scale κ of both parameter boxes
+(about their nominal values) for which every operator and environment in the boxes gives a
+stable coupled loop; κ ≥ 1 means complementary stable (eq. 2.11). ``docs/robust.md`` gives the
+method and its guarantees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import control
+import numpy as np
+import slycot
+from numpy.typing import ArrayLike, NDArray
+
+from compliant._frequency import state_space_response
+from compliant._validation import frequency_grid
+from compliant.errors import ShapeError, UnstableNominalLoopError
+from compliant.robust.exact import zero_in_rectangles, zero_witness
+from compliant.twoport.model import TwoPort
+from compliant.uncertainty import PARAMETER_NAMES, UncertainImpedance, lft_matrix
+
+__all__ = ["DEFAULT_OMEGA", "RobustStabilityMargin", "nominal_stability", "robust_stability_margin"]
+
+#: The seed's grid: 200 log-spaced frequencies in [1e-2, 1e2] rad/s.
+DEFAULT_OMEGA = np.logspace(-2, 2, 200)
+#: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
+REFINE_ROUNDS = 16
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobustStabilityMargin:
+    """Result of :func:`robust_stability_margin`; arrays have the two-ports' batch shape.
+
+    Attributes
+    ----------
+    method : {"exact", "mu"}
+    margin : float or ndarray
+        The stability margin κ: exact method, the bracket's upper end (a destabilizing
+        parameter set exists at κ ≤ upper, none below lower); μ method, the guaranteed
+        lower bound 1/sup μ_upper. ≥ 1 means complementary stable.
+    lower, upper : float or ndarray
+        Bounds on the margin.
+    critical_frequency : float or ndarray
+        ω (rad/s) where the margin is attained (0 for a real pole through s = 0, NaN when the
+        margin is capped).
+    destabilizing : dict of str to float or ndarray
+        m_o, c_o, k_o, m_e, c_e, k_e of a destabilizing pair at the margin (NaN if capped).
+    omega : ndarray
+        Frequencies analysed (rad/s), including refinement points.
+    per_frequency : ndarray, shape (..., n_omega)
+        Exact: κ(ω), the smallest box scale with det(I + Y Z) = 0 at jω (∞ where ≥ the cap;
+        NaN where pruned because it cannot lower the minimum). μ: 1/μ_upper(ω).
+    mu_upper, mu_lower : ndarray or None
+        μ bounds per frequency (μ method).
+    nominal_stable : bool or ndarray
+        Whether the nominal loop is stable, from its closed-loop poles.
+    nominal_stability_method : str
+        "poles" (exact closed-loop eigenvalues), "pade" (of the Padé realization of a
+        delayed loop) or "stated" (given by the caller with a frequency response).
+    capped_by : str or ndarray
+        "" when a destabilizing set bounds the margin, "mass" when a mass of the scaled box
+        reaches zero first (the loop's degree would change), "zero frequency" when a real
+        pole crosses s = 0.
+    notes : tuple of str
+        What the analysis could not check for this input.
+    """
+
+    method: Literal["exact", "mu"]
+    margin: float | NDArray
+    lower: float | NDArray
+    upper: float | NDArray
+    critical_frequency: float | NDArray
+    destabilizing: dict[str, float | NDArray]
+    omega: NDArray
+    per_frequency: NDArray
+    mu_upper: NDArray | None
+    mu_lower: NDArray | None
+    nominal_stable: bool | NDArray
+    nominal_stability_method: str
+    capped_by: str | NDArray
+    notes: tuple[str, ...] = ()
+
+    @property
+    def complementary_stable(self) -> bool | NDArray:
+        """Margin ≥ 1 with a stable nominal loop (eq. 2.11)."""
+        out = np.asarray(self.margin) >= 1.0
+        out &= np.asarray(self.nominal_stable)
+        return bool(out) if out.ndim == 0 else out
+
+
+# -- nominal stability -----------------------------------------------------------------------
+
+
+def nominal_stability(
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+) -> tuple[NDArray, NDArray]:
+    """Closed-loop poles of a strictly proper two-port with the nominal impedances.
+
+    The loop u = −diag(Z_o, Z_e) V with Z = m s + c + k/s is realized with the port positions
+    ξ = ∫V of the ports with k ≠ 0; the mass term uses V̇ = C A x + C B u (D = 0), which
+    needs I + diag(m) C B invertible. When Y(0) K has rank r < n_k, the realization carries
+    n_k − r structural eigenvalues at s = 0 (the port positions are not independent of the
+    two-port's states); they are not closed-loop poles of det(I + Y Z) and are removed.
+
+    Parameters
+    ----------
+    A, B, C : array_like, shapes (..., N, N), (..., N, 2), (..., 2, N)
+        Two-port realization (stable, strictly proper).
+    operator, environment : UncertainImpedance
+
+    Returns
+    -------
+    stable : ndarray of bool, shape (...)
+    poles : ndarray, shape (..., N + n_k)
+        Closed-loop poles, the structural zeros set to NaN.
+    """
+    A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
+    (mo, co, ko), (me, ce, ke) = operator.nominal, environment.nominal
+    m, c, k = np.array([mo, me]), np.array([co, ce]), np.array([ko, ke])
+    springs = np.flatnonzero(k != 0)
+    CB = C @ B
+    G = np.eye(2) + m[:, None] * CB
+    if np.any(np.abs(np.linalg.det(G)) < 1e-12):
+        raise ShapeError("I + diag(m) C B is singular: the coupled loop is not well posed")
+    Ux = -np.linalg.solve(G, m[:, None] * (C @ A) + c[:, None] * C)
+    Uxi = -np.linalg.solve(
+        G, np.broadcast_to(np.diag(k)[:, springs], (*G.shape[:-2], 2, springs.size))
+    )
+    N, nk = A.shape[-1], springs.size
+    Acl = np.zeros((*A.shape[:-2], N + nk, N + nk))
+    Acl[..., :N, :N] = A + B @ Ux
+    Acl[..., :N, N:] = B @ Uxi
+    Acl[..., N:, :N] = C[..., springs, :]
+    poles = np.linalg.eigvals(Acl)
+    Y0 = -C @ np.linalg.solve(A, B)
+    rank = np.linalg.matrix_rank(Y0[..., :, springs] * k[springs], tol=None)
+    structural = nk - rank
+    order = np.argsort(np.abs(poles), axis=-1)
+    poles = np.take_along_axis(poles, order, axis=-1)
+    drop = np.arange(N + nk) < np.asarray(structural)[..., None]
+    scale = np.maximum(1.0, np.abs(poles).max(axis=-1, keepdims=True))
+    if np.any(drop & (np.abs(poles) > 1e-6 * scale)):
+        raise ShapeError("could not identify the structural zero poles of the port positions")
+    poles = np.where(drop, np.nan, poles)
+    stable = np.all(np.where(drop, -1.0, poles.real) < 0, axis=-1)
+    return stable, poles
+
+
+# -- sources ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Problem:
+    Y: NDArray  # (..., n_omega, 2, 2)
+    omega: NDArray
+    response: object  # callable ω-grid -> (..., n, 2, 2) or None
+    realization: tuple[NDArray, NDArray, NDArray] | None
+    stability_method: str
+
+
+def _problem(twoport: object, omega: NDArray, axis: int | str) -> _Problem:
+    if isinstance(twoport, TwoPort):
+
+        def response(w: NDArray) -> NDArray:
+            return twoport.axis_response(w, axis)
+
+        method = "pade" if twoport.outer_loop.delay > 0 else "poles"
+        return _Problem(response(omega), omega, response, twoport.axis_realization(axis), method)
+    if isinstance(twoport, control.TransferFunction | control.StateSpace):
+        sys = control.ss(twoport)
+        if sys.ninputs != 2 or sys.noutputs != 2:
+            raise ShapeError(f"the two-port must be 2x2, got {sys.noutputs}x{sys.ninputs}")
+        if not sys.isctime():
+            raise ShapeError("the two-port must be a continuous-time system")
+        if np.any(sys.D != 0):
+            raise ShapeError(
+                "the two-port must be strictly proper (D = 0), as a mechanical "
+                "admittance with mass is"
+            )
+        A, B, C = sys.A, sys.B, sys.C
+
+        def response(w: NDArray) -> NDArray:
+            return state_space_response(A, B, C, w)
+
+        return _Problem(response(omega), omega, response, (A, B, C), "poles")
+    raise ShapeError(
+        "twoport must be a TwoPort, a python-control 2x2 LTI system, or a "
+        "frequency response with nominal_stable stated"
+    )
+
+
+def _rectangles(omega: NDArray, imp: UncertainImpedance) -> tuple[NDArray, NDArray, NDArray]:
+    return imp.rectangle(omega)
+
+
+#: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
+#: the rectangle a segment or a point, which the crossing tests treat as a sliver this thin.
+WIDTH_FLOOR = 1e-10
+
+
+def _sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> tuple:
+    floor = WIDTH_FLOOR * np.abs(center)
+    return center, np.maximum(kappa * a, floor), np.maximum(kappa * b, floor)
+
+
+def _decide(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
+    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+    return zero_in_rectangles(
+        Y[..., 0, 0], Y[..., 1, 1], det, *_sides(*ro, kappa), *_sides(*re, kappa)
+    )
+
+
+def _kappa_search(
+    Y: NDArray,
+    omega: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+    prune: bool,
+    start: NDArray | None = None,
+) -> tuple[NDArray, NDArray]:
+    """Per-frequency brackets lo ≤ κ(ω) ≤ hi by bisection on the exact zero test.
+
+    With ``prune``, pairs that cannot lower their two-port's running minimum are dropped
+    (their bracket is left open: lo is a valid lower bound, hi = NaN).
+    """
+    batch = Y.shape[:-3]
+    n_pt, n_w = int(np.prod(batch)), omega.size
+    Yf = Y.reshape(n_pt, n_w, 2, 2)
+    ro, re = _rectangles(omega, operator), _rectangles(omega, environment)
+    pt, iw = np.meshgrid(np.arange(n_pt), np.arange(n_w), indexing="ij")
+    pt, iw = pt.ravel(), iw.ravel()
+    lo = np.zeros(n_pt * n_w)
+    hi = np.full(n_pt * n_w, cap)
+    zero = _decide(Yf[pt, iw], tuple(r[iw] for r in ro), tuple(r[iw] for r in re), hi)
+    lo[~zero] = cap
+    hi[~zero] = np.inf
+    best = np.full(n_pt, np.inf) if start is None else start.reshape(n_pt).copy()
+    active = np.flatnonzero(zero)
+    while active.size:
+        if prune:
+            np.minimum.at(best, pt[active], hi[active])
+            keep = lo[active] < best[pt[active]] * (1.0 - tol)
+            hi[active[~keep]] = np.where(
+                hi[active[~keep]] <= best[pt[active[~keep]]], hi[active[~keep]], np.nan
+            )
+            active = active[keep]
+        done = hi[active] - lo[active] <= tol * hi[active]
+        active = active[~done]
+        if not active.size:
+            break
+        mid = 0.5 * (lo[active] + hi[active])
+        i = iw[active]
+        z = _decide(Yf[pt[active], i], tuple(r[i] for r in ro), tuple(r[i] for r in re), mid)
+        hi[active] = np.where(z, mid, hi[active])
+        lo[active] = np.where(z, lo[active], mid)
+    return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
+
+
+def _zero_frequency(
+    realization: tuple,
+    omega: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    batch: tuple,
+) -> NDArray:
+    """Smallest κ at which a real closed-loop pole crosses s = 0 (∞ if none).
+
+    At real s = ε (1e-6 ω_min) the characteristic function is real and bilinear in the two
+    real impedance values Z(ε) = m ε + c + k/ε, whose box ranges are intervals; its range over
+    the boxes is spanned by the four corner pairs, along each of which it is quadratic in κ.
+    """
+    A, B, C = realization
+    eps = 1e-6 * float(omega.min())
+    N = A.shape[-1]
+    Y = C @ np.linalg.solve(eps * np.eye(N) - A, B)
+    Y = np.broadcast_to(Y, (*batch, 2, 2)).real
+    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+    z = []
+    for imp in (operator, environment):
+        (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
+        z.append((mn * eps + cn + kn / eps, md * eps + cd + kd / eps))
+    (zo, wo), (ze, we) = z
+    f0 = 1.0 + Y[..., 0, 0] * zo + Y[..., 1, 1] * ze + det * zo * ze
+    kappa = np.full(batch, np.inf)
+    for so in (-1.0, 1.0):
+        for se in (-1.0, 1.0):
+            a1 = (
+                Y[..., 0, 0] * so * wo
+                + Y[..., 1, 1] * se * we
+                + det * (so * wo * ze + se * we * zo)
+            )
+            a2 = det * so * se * wo * we
+            for root in _positive_roots(a2, a1, f0):
+                kappa = np.minimum(kappa, root)
+    return kappa
+
+
+def _positive_roots(a2: NDArray, a1: NDArray, a0: NDArray) -> list[NDArray]:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = a1**2 - 4 * a2 * a0
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        quad = np.abs(a2) > 0
+        r1 = np.where(quad, (-a1 - sq) / (2 * a2), -a0 / a1)
+        r2 = np.where(quad, (-a1 + sq) / (2 * a2), np.nan)
+    return [np.where(np.isfinite(r) & (r > 0), r, np.inf) for r in (r1, r2)]
+
+
+def _parameters(z: NDArray, omega: NDArray, imp: UncertainImpedance) -> dict[str, NDArray]:
+    """Split Z(jω) into (m, c, k) with the same normalized deviation for m and k."""
+    (mn, _, kn), (md, _, kd) = imp.nominal, imp.deviation
+    with np.errstate(invalid="ignore", divide="ignore"):
+        width = md * omega + kd / omega
+        t = np.where(width > 0, (z.imag - (mn * omega - kn / omega)) / width, 0.0)
+    return {"m": mn + t * md, "c": z.real, "k": kn - t * kd}
+
+
+def _scalar(x: NDArray) -> float | NDArray:
+    x = np.asarray(x)
+    return x.item() if x.ndim == 0 else x
+
+
+#: Smallest complex part added to the real parameters for ``ab13md`` (see _mu_bounds).
+MU_REGULARIZATION = 1e-3
+
+
+def _mu_bounds(M: NDArray, complexify: float) -> NDArray:
+    """Mixed-μ upper bound (slycot ``ab13md``) for six real scalar blocks, per matrix.
+
+    Each real δ_i gets a complex companion of relative size α = max(complexify, 1e-3)
+    (MATLAB's ``complexify``): M̃ = [[M, M], [αM, αM]] with 6 real and 6 complex blocks.
+    Enlarging the uncertainty set keeps μ_upper(M̃) an upper bound of the real μ(M); the
+    0.1 % floor is there because ab13md's purely real iteration stalls on these rank-2
+    matrices (13–16 s for a single frequency of the KUKA z-axis two-port, against ~10 ms).
+    """
+    alpha = max(complexify, MU_REGULARIZATION)
+    flat = M.reshape(-1, 6, 6)
+    flat = np.concatenate(
+        [np.concatenate([flat, flat], axis=-1), alpha * np.concatenate([flat, flat], axis=-1)],
+        axis=-2,
+    )
+    itype = np.array([1] * 6 + [2] * 6)
+    nblock = np.ones(itype.size, dtype=int)
+    out = np.empty(flat.shape[0])
+    for i, Z in enumerate(flat):
+        out[i] = slycot.ab13md(np.asfortranarray(Z), nblock, itype)[0]
+    return out.reshape(M.shape[:-2])
+
+
+def robust_stability_margin(
+    twoport: TwoPort | control.LTI | ArrayLike,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    omega: ArrayLike | None = None,
+    method: Literal["exact", "mu"] = "exact",
+    *,
+    axis: int | str = "z",
+    nominal_stable: bool | ArrayLike | None = None,
+    complexify: float = 0.0,
+    tol: float = 1e-6,
+    refine: bool = True,
+) -> RobustStabilityMargin:
+    """Robust stability margin of a per-axis two-port against two uncertain impedances.
+
+    Parameters
+    ----------
+    twoport : TwoPort, python-control 2x2 LTI, or array_like of shape (..., n_omega, 2, 2)
+        The per-axis two-port (eq. 2.3). A :class:`TwoPort` (with ``axis``) may hold a whole
+        regulator grid; a frequency response needs ``nominal_stable``.
+    operator, environment : UncertainImpedance
+        The uncertain impedances (eqs. 2.7–2.8).
+    omega : array_like, optional
+        Frequency grid (rad/s), positive; the seed's 200 points in [1e-2, 1e2] by default.
+    method : {"exact", "mu"}
+        "exact": zero exclusion on the rectangles' Möbius images (docs/robust.md). "mu": the
+        mixed-μ upper bound of slycot ``ab13md`` (a lower bound on the margin) with a μ lower
+        bound from a verified destabilizing Δ per frequency.
+    axis : int or str
+        Cartesian axis of a :class:`TwoPort`.
+    nominal_stable : bool or array_like, optional
+        Required with a frequency-response input: the caller's statement that the nominal
+        loop is stable.
+    complexify : float
+        μ method: relative complex uncertainty added to each real parameter (the seed uses
+        0.05), making the bound continuous in ω at the price of conservatism.
+    tol : float
+        Relative width of the exact bracket.
+    refine : bool
+        Refine the critical frequency between grid points (needs a model, not only a
+        frequency response).
+
+    Returns
+    -------
+    RobustStabilityMargin
+
+    Raises
+    ------
+    UnstableNominalLoopError
+        If the nominal loop is unstable (for a grid, if every point is).
+    ShapeError
+        On malformed inputs.
+    """
+    if method not in ("exact", "mu"):
+        raise ShapeError(f"method must be 'exact' or 'mu', got {method!r}")
+    if not (np.isfinite(tol) and 0 < tol < 0.1):
+        raise ShapeError("tol must lie in (0, 0.1)")
+    w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
+    if np.any(w <= 0):
+        raise ShapeError("omega must be positive")
+    notes: list[str] = []
+    if isinstance(twoport, TwoPort | control.LTI):
+        prob = _problem(twoport, w, axis)
+        if nominal_stable is not None:
+            raise ShapeError("nominal_stable is decided from the model; do not state it")
+        stable, _ = nominal_stability(*prob.realization, operator, environment)
+    else:
+        Y = np.asarray(twoport, dtype=complex)
+        if Y.ndim < 3 or Y.shape[-2:] != (2, 2) or Y.shape[-3] != w.size:
+            raise ShapeError(
+                f"frequency response must have shape (..., {w.size}, 2, 2), got {Y.shape}"
+            )
+        if nominal_stable is None:
+            raise ShapeError(
+                "a frequency-response input needs nominal_stable: the margin is "
+                "meaningless without a stable nominal loop"
+            )
+        prob = _Problem(Y, w, None, None, "stated")
+        stable = np.broadcast_to(np.asarray(nominal_stable, dtype=bool), Y.shape[:-3])
+        notes.append("zero-frequency crossings and refinement need a model; not checked")
+    batch = prob.Y.shape[:-3]
+    stable = np.broadcast_to(stable, batch)
+    if not np.any(stable):
+        raise UnstableNominalLoopError(
+            "the nominal loop is unstable: no zero crossing can bound a margin "
+            f"(nominal stability from {prob.stability_method})"
+        )
+    cap = min(operator.mass_limit, environment.mass_limit)
+    cap = cap if np.isfinite(cap) else 1e6
+    Y, grid = prob.Y, w
+    prune = method == "exact" and batch != ()
+    lo, hi = _kappa_search(Y, grid, operator, environment, cap, tol, prune)
+    if refine and prob.response is not None:
+        for _ in range(REFINE_ROUNDS):
+            best = np.nanmin(np.where(np.isnan(hi), np.inf, hi), axis=-1)
+            idx = np.unique(
+                np.nanargmin(np.where(np.isnan(hi), np.inf, hi), axis=-1)[np.isfinite(best)]
+            )
+            idx = idx[
+                grid[np.minimum(idx + 1, grid.size - 1)] > grid[np.maximum(idx - 1, 0)] * (1 + tol)
+            ]
+            if not idx.size:
+                break
+            extra = np.unique(
+                np.concatenate(
+                    [
+                        np.geomspace(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)], 9)
+                        for i in idx
+                    ]
+                )
+            )
+            extra = np.setdiff1d(extra, grid)
+            Ye = prob.response(extra)
+            lo_e, hi_e = _kappa_search(
+                Ye, extra, operator, environment, cap, tol, prune, start=best if prune else None
+            )
+            order = np.argsort(np.concatenate([grid, extra]))
+            grid = np.concatenate([grid, extra])[order]
+            Y = np.concatenate([Y, Ye], axis=-3)[..., order, :, :]
+            lo = np.concatenate([lo, lo_e], axis=-1)[..., order]
+            hi = np.concatenate([hi, hi_e], axis=-1)[..., order]
+    hi_f = np.where(np.isnan(hi), np.inf, hi)
+    k_idx = np.argmin(hi_f, axis=-1)
+    upper = np.take_along_axis(hi_f, k_idx[..., None], axis=-1)[..., 0]
+    lower = np.min(lo, axis=-1)
+    kappa0 = np.full(batch, np.inf)
+    if prob.realization is not None:
+        kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
+    else:
+        notes.append("a real pole through s = 0 is not detected from a frequency response")
+    capped = np.where(
+        kappa0 < np.minimum(upper, cap), "zero frequency", np.where(upper >= cap, "mass", "")
+    )
+    upper = np.minimum(np.minimum(upper, kappa0), cap)
+    lower = np.minimum(np.minimum(lower, kappa0), cap)
+    w_crit = np.where(capped == "", grid[k_idx], np.where(capped == "zero frequency", 0.0, np.nan))
+    # Destabilizing parameters at (ω*, κ = upper).
+    Yc = np.take_along_axis(Y, k_idx[..., None, None, None], axis=-3)[..., 0, :, :]
+    det = Yc[..., 0, 0] * Yc[..., 1, 1] - Yc[..., 0, 1] * Yc[..., 1, 0]
+    wc = np.where(np.isfinite(w_crit) & (w_crit > 0), w_crit, 1.0)
+    (co, ao, bo), (ce, ae, be) = operator.rectangle(wc.ravel()), environment.rectangle(wc.ravel())
+    shape = np.shape(wc)
+    rect = [x.reshape(shape) for x in (co, ao, bo, ce, ae, be)]
+    found, zo, ze = zero_witness(
+        Yc[..., 0, 0],
+        Yc[..., 1, 1],
+        det,
+        *_sides(rect[0], rect[1], rect[2], upper),
+        *_sides(rect[3], rect[4], rect[5], upper),
+    )
+    params = {}
+    for port, z, imp in (("o", zo, operator), ("e", ze, environment)):
+        for name, value in _parameters(z, wc, imp).items():
+            params[f"{name}_{port}"] = np.where(capped == "", value, np.nan)
+    per_frequency = hi
+    mu_up = mu_low = None
+    margin = upper
+    if method == "mu":
+        M = lft_matrix(prob.Y, operator, environment, w)
+        mu_up = _mu_bounds(M, complexify)
+        _, hi_grid = _kappa_search(prob.Y, w, operator, environment, cap, tol, prune=False)
+        mu_low = np.where(np.isfinite(hi_grid), 1.0 / hi_grid, 0.0)
+        exact_refined = upper
+        upper = np.minimum(np.minimum(np.min(hi_grid, axis=-1), kappa0), cap)
+        lower = np.minimum(np.minimum(1.0 / np.max(mu_up, axis=-1), kappa0), cap)
+        margin = lower
+        if np.any(exact_refined < lower * (1 - tol)):
+            notes.append(
+                "between grid frequencies the exact method finds a smaller margin "
+                "than the μ bounds on the grid (μ is evaluated on the grid only)"
+            )
+        per_frequency = 1.0 / np.where(mu_up > 0, mu_up, np.nan)
+    unstable = ~stable
+    margin = np.where(unstable, 0.0, margin)
+    lower = np.where(unstable, 0.0, lower)
+    upper = np.where(unstable, 0.0, upper)
+    ordered = {name: _scalar(params[name]) for name in PARAMETER_NAMES}
+    return RobustStabilityMargin(
+        method=method,
+        margin=_scalar(margin),
+        lower=_scalar(lower),
+        upper=_scalar(upper),
+        critical_frequency=_scalar(np.where(unstable, np.nan, w_crit)),
+        destabilizing=ordered,
+        omega=grid if method == "exact" else w,
+        per_frequency=per_frequency,
+        mu_upper=mu_up,
+        mu_lower=mu_low,
+        nominal_stable=_scalar(stable),
+        nominal_stability_method=prob.stability_method,
+        capped_by=_scalar(np.where(unstable, "unstable nominal", capped)),
+        notes=tuple(notes)
+        + (
+            ()
+            if found.all() or np.all(capped != "")
+            else ("no destabilizing witness found at some points",)
+        ),
+    )

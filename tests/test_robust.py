@@ -1,0 +1,239 @@
+"""Robust (complementary) stability margins: exact against μ, hand-solvable and physical cases."""
+
+import control
+import numpy as np
+import pytest
+
+from compliant.controllers import Admittance
+from compliant.errors import ParameterError, ShapeError, UnstableNominalLoopError
+from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
+from compliant.robust import nominal_stability, robust_stability_margin, zero_in_rectangles
+from compliant.twoport import TwoPort
+from compliant.uncertainty import UncertainImpedance, lft_matrix
+
+HUMAN = UncertainImpedance.human()
+WALL = UncertainImpedance.stiff_environment()
+
+
+def _admittance_robot(Mr=1.0, Kv=100.0, tau=0.05, a_o=0.02, a_e=0.2):
+    """1-DoF mass under a velocity loop tracking an admittance command (collocated ports)."""
+    s = control.tf("s")
+    row = [(tau * s + 1 + Kv * a) / ((tau * s + 1) * (Mr * s + Kv)) for a in (a_o, a_e)]
+    return control.ss(
+        control.tf(
+            [[row[0].num[0][0], row[1].num[0][0]]] * 2, [[row[0].den[0][0], row[1].den[0][0]]] * 2
+        )
+    )
+
+
+def _routh_critical_stiffness(Mr, Kv, tau, a_o, a_e, op, m_e, c_e):
+    """k_e where a₂a₁ = a₃a₀ for the cubic (τs+1)(M s+K_v)s + Σ b_x(s)(m s² + c s + k)."""
+    bo, be = 1 + Kv * a_o, 1 + Kv * a_e
+    mo, co, ko = op
+    a3 = tau * (Mr + mo + m_e)
+    a2 = Mr + tau * Kv + bo * mo + tau * co + be * m_e + tau * c_e
+    alpha1 = Kv + bo * co + tau * ko + be * c_e
+    beta0 = bo * ko
+    assert np.all(a3 * be - a2 * tau > 0)  # large k_e destabilizes
+    return (a2 * alpha1 - a3 * beta0) / (a3 * be - a2 * tau)
+
+
+def test_margin_crosses_one_at_the_routh_hurwitz_boundary():
+    """Environment k_e ∈ [k_lo, k_hi] and c_e ∈ [2, 4]; operator fixed (zero-width box).
+
+    The characteristic polynomial is cubic; by Routh–Hurwitz the loop is stable iff
+    a₂a₁ > a₃a₀, i.e. k_e < k*(c_e). The box at κ = 1 is unstable iff k_hi > min over c_e of
+    k*(c_e): with k_hi equal to that minimum the margin is exactly 1.
+    """
+    params = dict(Mr=1.0, Kv=100.0, tau=0.05, a_o=0.02, a_e=0.2)
+    Y = _admittance_robot(**params)
+    op = (1.0, 5.0, 100.0)
+    operator = UncertainImpedance(m=(1.0, 1.0), c=(5.0, 5.0), k=(100.0, 100.0))
+    c_box = (2.0, 4.0)
+    k_star = _routh_critical_stiffness(
+        **params, op=op, m_e=0.5, c_e=np.linspace(*c_box, 20001)
+    ).min()
+    w = np.logspace(-1, 3, 400)
+    for k_lo in (0.2 * k_star, 0.5 * k_star):
+        environment = UncertainImpedance(m=(0.5, 0.5), c=c_box, k=(k_lo, k_star))
+        res = robust_stability_margin(Y, operator, environment, omega=w)
+        assert res.nominal_stable and res.nominal_stability_method == "poles"
+        assert res.margin == pytest.approx(1.0, rel=1e-5)
+        assert res.lower <= res.margin <= res.upper
+        assert res.destabilizing["k_e"] == pytest.approx(k_star, rel=1e-4)
+    environment = UncertainImpedance(m=(0.5, 0.5), c=c_box, k=(0.2 * k_star, 0.9 * k_star))
+    res = robust_stability_margin(Y, operator, environment, omega=w)
+    assert res.margin > 1.0 and res.complementary_stable
+
+
+def test_destabilizing_values_put_poles_on_the_imaginary_axis():
+    Y = _admittance_robot()
+    operator = UncertainImpedance(m=(0.5, 1.5), c=(2.0, 8.0), k=(50.0, 150.0))
+    environment = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
+    res = robust_stability_margin(Y, operator, environment, omega=np.logspace(-1, 3, 300))
+    assert res.margin < 1 and res.capped_by == ""
+    d = res.destabilizing
+    w = res.critical_frequency
+    s = 1j * w
+    Z = np.diag([d["m_o"] * s + d["c_o"] + d["k_o"] / s, d["m_e"] * s + d["c_e"] + d["k_e"] / s])
+    Yw = control.ss(Y)(s)
+    assert abs(np.linalg.det(np.eye(2) + Yw @ Z)) < 1e-5
+    for name, imp in (("o", operator), ("e", environment)):
+        scaled = imp.scaled(res.upper * (1 + 1e-9))
+        for p, (lo, hi) in zip("mck", (scaled.m, scaled.c, scaled.k), strict=True):
+            assert lo - 1e-9 <= d[f"{p}_{name}"] <= hi + 1e-9  # inside the κ-scaled box
+    at = UncertainImpedance(m=(d["m_o"],) * 2, c=(d["c_o"],) * 2, k=(d["k_o"],) * 2)
+    ae = UncertainImpedance(m=(d["m_e"],) * 2, c=(d["c_e"],) * 2, k=(d["k_e"],) * 2)
+    ss = control.ss(Y)
+    _, poles = nominal_stability(ss.A, ss.B, ss.C, at, ae)
+    near = poles[np.nanargmin(np.abs(np.abs(poles.imag) - w))]
+    assert abs(near.real) < 1e-4 * w and abs(abs(near.imag) - w) < 1e-4 * w
+
+
+def _random_two_port(rng, n=4):
+    """Stable, strictly proper, non-collocated 2x2 two-port: det(Y) ≢ 0."""
+    A = -np.diag(rng.uniform(0.5, 20.0, n)) + 0.5 * rng.normal(size=(n, n))
+    A -= (max(0.0, np.linalg.eigvals(A).real.max()) + 0.5) * np.eye(n)
+    B = rng.normal(size=(n, 2))
+    C = B.T + 0.3 * rng.normal(size=(2, n))
+    return control.ss(A, 0.2 * B, C, 0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_exact_margin_lies_within_the_mu_bounds(seed):
+    rng = np.random.default_rng(seed)
+    w = np.logspace(-1, 2, 20)
+    for _ in range(50):
+        Y = _random_two_port(rng)
+        op = UncertainImpedance(
+            m=(0.1, rng.uniform(0.5, 2)), c=(0.1, rng.uniform(1, 5)), k=(1.0, rng.uniform(5, 50))
+        )
+        env = UncertainImpedance(
+            m=(0.1, rng.uniform(0.5, 2)), c=(0.1, rng.uniform(1, 5)), k=(1.0, rng.uniform(5, 500))
+        )
+        ss = control.ss(Y)
+        if nominal_stability(ss.A, ss.B, ss.C, op, env)[0]:
+            break
+    exact = robust_stability_margin(Y, op, env, omega=w, refine=False)
+    mu = robust_stability_margin(Y, op, env, omega=w, method="mu")
+    k = exact.per_frequency
+    finite = np.isfinite(k)
+    # Per frequency: 1/μ_upper ≤ κ(ω) (the real μ is bounded by ab13md) and κ(ω) = 1/μ_lower.
+    assert np.all(1.0 / mu.mu_upper[finite] <= k[finite] * (1 + 1e-5))
+    np.testing.assert_allclose(mu.mu_lower[finite], 1 / k[finite], rtol=1e-12)
+    assert mu.lower <= exact.margin * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
+
+
+def test_collocated_two_port_brackets_too():
+    Y = _admittance_robot()
+    w = np.logspace(-1, 3, 16)
+    op = UncertainImpedance(m=(0.5, 1.5), c=(2.0, 8.0), k=(50.0, 150.0))
+    env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
+    exact = robust_stability_margin(Y, op, env, omega=w, refine=False)
+    mu = robust_stability_margin(Y, op, env, omega=w, method="mu")
+    assert mu.lower <= exact.margin * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
+
+
+def test_passive_robot_with_passive_boxes_is_complementary_stable():
+    robot = kuka_lwr4()
+    q = KUKA_LWR4_POSES["fig_2_13"]
+    off = TwoPort.from_robot(robot, q, regulator_o=Admittance(gain=0.0, time_constant=0.01))
+    res = robust_stability_margin(off, HUMAN, WALL)
+    assert res.nominal_stable and res.margin >= 1.0 and res.complementary_stable
+
+
+def test_kuka_margin_map_against_mu_at_sampled_points():
+    robot = kuka_lwr4()
+    q = KUKA_LWR4_POSES["fig_2_13"]
+    gains = np.array([0.01, 0.05, 0.2])
+    taus = np.array([0.005, 0.05])
+    grid = Admittance(gain=gains[:, None], time_constant=taus[None, :])
+    tp = TwoPort.from_robot(robot, q, regulator_o=grid)
+    w = np.logspace(-2, 2, 40)
+    res = robust_stability_margin(tp, HUMAN, WALL, omega=w, refine=False)
+    assert np.shape(res.margin) == (3, 2)
+    assert res.complementary_stable[0, 0] and not res.complementary_stable[2, 0]
+    sampled = [(i, j) for i in range(3) for j in range(2) if res.nominal_stable[i, j]]
+    assert len(sampled) >= 2
+    for i, j in sampled[-2:]:
+        one = TwoPort.from_robot(robot, q, regulator_o=grid.at((i, j)))
+        mu = robust_stability_margin(one, HUMAN, WALL, omega=w, method="mu")
+        assert mu.lower <= res.margin[i, j] * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
+        single = robust_stability_margin(one, HUMAN, WALL, omega=w, refine=False)
+        assert single.margin == pytest.approx(res.margin[i, j], rel=1e-5)
+
+
+def test_frequency_response_input_needs_a_stability_statement():
+    Y = _admittance_robot()
+    w = np.logspace(-1, 3, 50)
+    Yw = np.moveaxis(control.ss(Y).frequency_response(w).complex, -1, 0)
+    op = UncertainImpedance(m=(0.5, 1.5), c=(2.0, 8.0), k=(50.0, 150.0))
+    env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
+    with pytest.raises(ShapeError, match="nominal_stable"):
+        robust_stability_margin(Yw, op, env, omega=w)
+    res = robust_stability_margin(Yw, op, env, omega=w, nominal_stable=True)
+    model = robust_stability_margin(Y, op, env, omega=w, refine=False)
+    assert res.margin == pytest.approx(model.margin, rel=1e-6)
+    assert res.nominal_stability_method == "stated" and res.notes
+
+
+def test_unstable_nominal_loop_is_an_error():
+    Y = _admittance_robot()
+    op = UncertainImpedance(m=(1.0, 1.0), c=(5.0, 5.0), k=(100.0, 100.0))
+    env = UncertainImpedance(m=(0.5, 0.5), c=(2.0, 2.0), k=(1e6, 1e6))  # beyond Routh
+    with pytest.raises(UnstableNominalLoopError):
+        robust_stability_margin(Y, op, env)
+
+
+def test_uncertain_impedance_validation_and_presets():
+    assert HUMAN.m == (0.1, 4.1) and HUMAN.c == (0.01, 41.0) and HUMAN.k == (1.0, 401.0)
+    assert WALL.k == (4e4, 2.6e5)
+    assert HUMAN.mass_limit == pytest.approx(1.05)
+    with pytest.raises(ParameterError, match="low > high"):
+        UncertainImpedance(m=(2.0, 1.0), c=(0.0, 1.0), k=(0.0, 1.0))
+    with pytest.raises(ParameterError, match="positive"):
+        UncertainImpedance(m=(-1.0, 1.0), c=(0.0, 1.0), k=(0.0, 1.0))
+    with pytest.raises(ParameterError):
+        HUMAN.scaled(2.0)
+
+
+def test_lft_reproduces_the_characteristic_function():
+    Y = _admittance_robot()
+    w = np.array([0.5, 3.0, 40.0])
+    Yw = np.moveaxis(control.ss(Y).frequency_response(w).complex, -1, 0)
+    M = lft_matrix(Yw, HUMAN, WALL, w)
+    rng = np.random.default_rng(3)
+    delta = rng.uniform(-1, 1, 6)
+    vals = {}
+    for port, imp, d in (("o", HUMAN, delta[:3]), ("e", WALL, delta[3:])):
+        (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
+        vals[port] = (mn + md * d[0]) * 1j * w + (cn + cd * d[1]) + (kn + kd * d[2]) / (1j * w)
+    Zn = np.zeros((3, 2, 2), complex)
+    Zn[:, 0, 0], Zn[:, 1, 1] = HUMAN.nominal_response(w), WALL.nominal_response(w)
+    Z = np.zeros((3, 2, 2), complex)
+    Z[:, 0, 0], Z[:, 1, 1] = vals["o"], vals["e"]
+    lhs = np.linalg.det(np.eye(2) + Yw @ Z)
+    rhs = np.linalg.det(np.eye(2) + Yw @ Zn) * np.linalg.det(np.eye(6) - np.diag(delta) @ M)
+    np.testing.assert_allclose(lhs, rhs, rtol=1e-9)
+
+
+def test_exact_zero_test_against_sampling():
+    rng = np.random.default_rng(7)
+    n = 400
+
+    def c():
+        return rng.normal(size=n) + 1j * rng.normal(size=n)
+
+    yoo, yee, det, co, ce = c(), c(), c(), c(), c()
+    ao, bo, ae, be = (rng.uniform(0.05, 1.5, n) for _ in range(4))
+    hit = zero_in_rectangles(yoo, yee, det, co, ao, bo, ce, ae, be)
+    g = np.linspace(-1, 1, 201)
+    X, Yg = np.meshgrid(g, g)
+    for i in range(n):
+        ze = ce[i] + ae[i] * X + 1j * be[i] * Yg
+        zo = -(1 + yee[i] * ze) / (yoo[i] + det[i] * ze)
+        r = np.maximum(np.abs((zo - co[i]).real) / ao[i], np.abs((zo - co[i]).imag) / bo[i])
+        if r.min() <= 0.98:
+            assert hit[i]  # a sampled solution well inside must be found
+        if r.min() > 1.5 and not hit[i]:
+            continue

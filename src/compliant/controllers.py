@@ -164,6 +164,28 @@ class Regulator(ABC):
         """
         return self._response(1j * frequency_grid(omega))
 
+    def frequency_response_at(self, omega: ArrayLike) -> NDArray:
+        """G(jω) with a frequency grid of its own for every parameter set.
+
+        Parameters
+        ----------
+        omega : array_like, shape (*batch_shape, k)
+            Positive frequencies (rad/s), one row per parameter set (broadcastable).
+
+        Returns
+        -------
+        ndarray, shape (*batch_shape, k), complex
+        """
+        s = 1j * np.asarray(omega, dtype=float)
+        num, den = self._num_den()
+        out_n = np.zeros(np.broadcast_shapes((*num.shape[:-1], 1), s.shape), dtype=complex)
+        out_d = np.zeros(np.broadcast_shapes((*den.shape[:-1], 1), s.shape), dtype=complex)
+        for c in np.moveaxis(num, -1, 0):
+            out_n = out_n * s + c[..., None]
+        for c in np.moveaxis(den, -1, 0):
+            out_d = out_d * s + c[..., None]
+        return out_n / out_d
+
     def discrete_frequency_response(self, omega: ArrayLike, sample_time: float) -> NDArray:
         """Response of the Tustin (bilinear) discretization at z = e^{jωT}.
 

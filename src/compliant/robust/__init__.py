@@ -3,12 +3,14 @@
 from compliant.robust.exact import zero_in_rectangles, zero_witness
 from compliant.robust.margin import (
     RobustStabilityMargin,
+    complementary_stability,
     nominal_stability,
     robust_stability_margin,
 )
 
 __all__ = [
     "RobustStabilityMargin",
+    "complementary_stability",
     "nominal_stability",
     "robust_stability_margin",
     "zero_in_rectangles",

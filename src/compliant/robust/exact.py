@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["zero_in_rectangles", "zero_witness"]
+__all__ = ["disks_may_meet", "zero_in_rectangles", "zero_witness"]
 
 
 def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
@@ -170,3 +170,45 @@ def _search(
                 z_o, z_e = np.where(new, P + D * tt, z_o), np.where(new, w_t, z_e)
                 hit |= found
     return hit, z_o, z_e
+
+
+def disks_may_meet(
+    y_oo: NDArray,
+    y_ee: NDArray,
+    det_y: NDArray,
+    center_o: NDArray,
+    a_o: NDArray,
+    b_o: NDArray,
+    center_e: NDArray,
+    a_e: NDArray,
+    b_e: NDArray,
+) -> NDArray:
+    """Cheap necessary condition for :func:`zero_in_rectangles`, on circumscribed disks.
+
+    The disk around R_o maps under N(z) = −(1 + Y_oo z)/(Y_ee + det(Y) z), the Möbius map
+    solving f = 0 for Z_e given Z_o, to a disk unless it contains the pole; if that image
+    misses the disk around R_e there is no zero. False means "certainly no zero", True
+    means "test exactly".
+
+    Parameters
+    ----------
+    As for :func:`zero_in_rectangles`.
+    """
+    rho_o = np.hypot(a_o, b_o)
+    rho_e = np.hypot(a_e, b_e)
+    # Z_e = N(Z_o) = −(1 + Y_oo z)/(Y_ee + det z) = α + β/(z − p), p = −Y_ee/det.
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        affine = np.abs(det_y) * (np.abs(center_o) + rho_o) <= 1e-12 * np.abs(y_ee)
+        p = -y_ee / det_y
+        alpha = -y_oo / det_y
+        beta = -(1.0 + y_oo * p) / det_y
+        q = center_o - p
+        gap = np.abs(q) ** 2 - rho_o**2
+        center = alpha + beta * np.conj(q) / gap
+        radius = np.abs(beta) * rho_o / gap
+        center_aff = -(1.0 + y_oo * center_o) / y_ee
+        radius_aff = np.abs(y_oo / y_ee) * rho_o
+        center = np.where(affine, center_aff, center)
+        radius = np.where(affine, radius_aff, radius)
+        miss = np.abs(center - center_e) > (radius + rho_e) * (1.0 + 1e-9)
+    return ~(miss & (affine | (gap > 0)))

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from compliant._frequency import state_space_response
 from compliant._validation import frequency_grid
 from compliant.errors import ShapeError, UnstableNominalLoopError
-from compliant.robust.exact import zero_in_rectangles, zero_witness
+from compliant.robust.exact import disks_may_meet, zero_in_rectangles, zero_witness
 from compliant.twoport.model import TwoPort
 from compliant.uncertainty import PARAMETER_NAMES, UncertainImpedance, lft_matrix
 
@@ -161,7 +161,7 @@ def nominal_stability(
 class _Problem:
     Y: NDArray  # (..., n_omega, 2, 2)
     omega: NDArray
-    response: object  # callable ω-grid -> (..., n, 2, 2) or None
+    response_at: object  # callable ω of shape (..., k) -> (..., k, 2, 2), or None
     realization: tuple[NDArray, NDArray, NDArray] | None
     stability_method: str
 
@@ -169,11 +169,17 @@ class _Problem:
 def _problem(twoport: object, omega: NDArray, axis: int | str) -> _Problem:
     if isinstance(twoport, TwoPort):
 
-        def response(w: NDArray) -> NDArray:
-            return twoport.axis_response(w, axis)
+        def response_at(w: NDArray) -> NDArray:
+            return twoport.axis_response_at(w, axis)
 
         method = "pade" if twoport.outer_loop.delay > 0 else "poles"
-        return _Problem(response(omega), omega, response, twoport.axis_realization(axis), method)
+        return _Problem(
+            twoport.axis_response(omega, axis),
+            omega,
+            response_at,
+            twoport.axis_realization(axis),
+            method,
+        )
     if isinstance(twoport, control.TransferFunction | control.StateSpace):
         sys = control.ss(twoport)
         if sys.ninputs != 2 or sys.noutputs != 2:
@@ -187,18 +193,16 @@ def _problem(twoport: object, omega: NDArray, axis: int | str) -> _Problem:
             )
         A, B, C = sys.A, sys.B, sys.C
 
-        def response(w: NDArray) -> NDArray:
-            return state_space_response(A, B, C, w)
+        def response_at(w: NDArray) -> NDArray:
+            return state_space_response(A, B, C, w.ravel()).reshape(*w.shape, 2, 2)
 
-        return _Problem(response(omega), omega, response, (A, B, C), "poles")
+        return _Problem(
+            state_space_response(A, B, C, omega), omega, response_at, (A, B, C), "poles"
+        )
     raise ShapeError(
         "twoport must be a TwoPort, a python-control 2x2 LTI system, or a "
         "frequency response with nominal_stable stated"
     )
-
-
-def _rectangles(omega: NDArray, imp: UncertainImpedance) -> tuple[NDArray, NDArray, NDArray]:
-    return imp.rectangle(omega)
 
 
 #: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
@@ -212,10 +216,60 @@ def _sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> tuple:
 
 
 def _decide(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
+    """Exact zero test for flat arrays of pairs, after the cheap disk prefilter."""
     det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
-    return zero_in_rectangles(
-        Y[..., 0, 0], Y[..., 1, 1], det, *_sides(*ro, kappa), *_sides(*re, kappa)
-    )
+    args = (Y[..., 0, 0], Y[..., 1, 1], det, *_sides(*ro, kappa), *_sides(*re, kappa))
+    args = np.broadcast_arrays(*args)
+    out = np.zeros(args[0].shape, dtype=bool)
+    maybe = np.flatnonzero(disks_may_meet(*args))
+    if maybe.size:
+        out.flat[maybe] = zero_in_rectangles(*(a.ravel()[maybe] for a in args))
+    return out
+
+
+def _kappa_pairs(
+    Y: NDArray,
+    w: NDArray,
+    pt: NDArray,
+    n_pt: int,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+    prune: bool,
+    start: NDArray | None = None,
+) -> tuple[NDArray, NDArray]:
+    """Brackets lo ≤ κ(ω) ≤ hi for (two-port, frequency) pairs by bisection on the exact test.
+
+    Y (P, 2, 2) at frequencies w (P,) of two-ports pt (P,). With ``prune``, pairs that cannot
+    lower their two-port's running minimum (``start`` or found so far) are dropped: their lo
+    stays a valid lower bound and hi becomes NaN.
+    """
+    ro, re = operator.rectangle(w), environment.rectangle(w)
+    lo = np.zeros(w.size)
+    hi = np.full(w.size, cap)
+    best = np.full(n_pt, np.inf) if start is None else np.asarray(start, float).ravel().copy()
+    test = np.minimum(hi, best[pt] * (1.0 - tol)) if prune else hi
+    zero = _decide(Y, ro, re, test)
+    lo[~zero] = test[~zero]
+    hi[~zero] = np.where(test[~zero] < cap, np.nan, np.inf)
+    hi[zero] = test[zero]
+    active = np.flatnonzero(zero)
+    while active.size:
+        if prune:
+            np.minimum.at(best, pt[active], hi[active])
+            keep = lo[active] < best[pt[active]] * (1.0 - tol)
+            dropped = active[~keep]
+            hi[dropped] = np.where(hi[dropped] <= best[pt[dropped]], hi[dropped], np.nan)
+            active = active[keep]
+        active = active[hi[active] - lo[active] > tol * hi[active]]
+        if not active.size:
+            break
+        mid = 0.5 * (lo[active] + hi[active])
+        z = _decide(Y[active], tuple(r[active] for r in ro), tuple(r[active] for r in re), mid)
+        hi[active] = np.where(z, mid, hi[active])
+        lo[active] = np.where(z, lo[active], mid)
+    return lo, hi
 
 
 def _kappa_search(
@@ -226,44 +280,99 @@ def _kappa_search(
     cap: float,
     tol: float,
     prune: bool,
-    start: NDArray | None = None,
 ) -> tuple[NDArray, NDArray]:
-    """Per-frequency brackets lo ≤ κ(ω) ≤ hi by bisection on the exact zero test.
-
-    With ``prune``, pairs that cannot lower their two-port's running minimum are dropped
-    (their bracket is left open: lo is a valid lower bound, hi = NaN).
-    """
+    """Brackets of κ(ω) on a common grid, shape (..., n_omega)."""
     batch = Y.shape[:-3]
     n_pt, n_w = int(np.prod(batch)), omega.size
-    Yf = Y.reshape(n_pt, n_w, 2, 2)
-    ro, re = _rectangles(omega, operator), _rectangles(omega, environment)
-    pt, iw = np.meshgrid(np.arange(n_pt), np.arange(n_w), indexing="ij")
-    pt, iw = pt.ravel(), iw.ravel()
-    lo = np.zeros(n_pt * n_w)
-    hi = np.full(n_pt * n_w, cap)
-    zero = _decide(Yf[pt, iw], tuple(r[iw] for r in ro), tuple(r[iw] for r in re), hi)
-    lo[~zero] = cap
-    hi[~zero] = np.inf
-    best = np.full(n_pt, np.inf) if start is None else start.reshape(n_pt).copy()
-    active = np.flatnonzero(zero)
-    while active.size:
-        if prune:
-            np.minimum.at(best, pt[active], hi[active])
-            keep = lo[active] < best[pt[active]] * (1.0 - tol)
-            hi[active[~keep]] = np.where(
-                hi[active[~keep]] <= best[pt[active[~keep]]], hi[active[~keep]], np.nan
-            )
-            active = active[keep]
-        done = hi[active] - lo[active] <= tol * hi[active]
-        active = active[~done]
+    pt = np.repeat(np.arange(n_pt), n_w)
+    lo, hi = _kappa_pairs(
+        Y.reshape(n_pt * n_w, 2, 2),
+        np.tile(omega, n_pt),
+        pt,
+        n_pt,
+        operator,
+        environment,
+        cap,
+        tol,
+        prune,
+    )
+    return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
+
+
+def _refine(
+    prob: _Problem,
+    omega: NDArray,
+    hi: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Zoom on each two-port's critical frequency between its grid neighbours.
+
+    Returns the refined (κ upper, κ lower at the critical frequency, ω*, Y(jω*)) per two-port.
+    """
+    batch = hi.shape[:-1]
+    n_pt = int(np.prod(batch))
+    h = np.where(np.isnan(hi), np.inf, hi).reshape(n_pt, omega.size)
+    j = np.argmin(h, axis=1)
+    k_best = h[np.arange(n_pt), j]
+    w_best = omega[j]
+    w_left = omega[np.maximum(j - 1, 0)]
+    w_right = omega[np.minimum(j + 1, omega.size - 1)]
+    k_low = k_best.copy()
+    for _ in range(REFINE_ROUNDS):
+        active = np.flatnonzero(np.isfinite(k_best) & (w_right > w_left * (1 + tol)))
         if not active.size:
             break
-        mid = 0.5 * (lo[active] + hi[active])
-        i = iw[active]
-        z = _decide(Yf[pt[active], i], tuple(r[i] for r in ro), tuple(r[i] for r in re), mid)
-        hi[active] = np.where(z, mid, hi[active])
-        lo[active] = np.where(z, lo[active], mid)
-    return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
+        frac = np.linspace(0.0, 1.0, 9)[1:-1]
+        cand = w_left[active, None] * (w_right[active] / w_left[active])[:, None] ** frac
+        full = np.zeros((n_pt, cand.shape[1]))
+        full[active] = cand
+        Yc = prob.response_at(np.where(full > 0, full, 1.0).reshape(*batch, -1))
+        Yc = Yc.reshape(n_pt, -1, 2, 2)[active]
+        pt = np.repeat(active, cand.shape[1])
+        lo_c, hi_c = _kappa_pairs(
+            Yc.reshape(-1, 2, 2),
+            cand.ravel(),
+            pt,
+            n_pt,
+            operator,
+            environment,
+            cap,
+            tol,
+            True,
+            start=k_best,
+        )
+        hi_c = np.where(np.isnan(hi_c), np.inf, hi_c).reshape(active.size, -1)
+        lo_c = lo_c.reshape(active.size, -1)
+        # Candidate list per two-port: left end, the new points, right end; the old best sits
+        # between two new points or at an end and is kept unless beaten.
+        grid_w = np.concatenate([w_left[active, None], cand, w_right[active, None]], axis=1)
+        grid_k = np.concatenate(
+            [np.full((active.size, 1), np.inf), hi_c, np.full((active.size, 1), np.inf)], axis=1
+        )
+        i = np.argmin(grid_k, axis=1)
+        improved = grid_k[np.arange(active.size), i] < k_best[active]
+        a = active[improved]
+        ii = i[improved]
+        k_best[a] = grid_k[improved, ii]
+        k_low[a] = lo_c[improved, ii - 1]
+        w_best[a] = grid_w[improved, ii]
+        # New bracket: the sampled neighbours of the best point (a candidate, or the old best
+        # lying between two candidates).
+        below = np.sum(grid_w < w_best[active, None], axis=1) - 1
+        above = np.sum(grid_w <= w_best[active, None], axis=1)
+        rows = np.arange(active.size)
+        w_left[active] = grid_w[rows, np.clip(below, 0, grid_w.shape[1] - 1)]
+        w_right[active] = grid_w[rows, np.clip(above, 0, grid_w.shape[1] - 1)]
+    Ybest = prob.response_at(np.where(np.isfinite(w_best), w_best, 1.0).reshape(*batch, 1))
+    return (
+        k_best.reshape(batch),
+        k_low.reshape(batch),
+        w_best.reshape(batch),
+        Ybest.reshape(*batch, 2, 2),
+    )
 
 
 def _zero_frequency(
@@ -445,42 +554,22 @@ def robust_stability_margin(
         )
     cap = min(operator.mass_limit, environment.mass_limit)
     cap = cap if np.isfinite(cap) else 1e6
-    Y, grid = prob.Y, w
     prune = method == "exact" and batch != ()
-    lo, hi = _kappa_search(Y, grid, operator, environment, cap, tol, prune)
-    if refine and prob.response is not None:
-        for _ in range(REFINE_ROUNDS):
-            best = np.nanmin(np.where(np.isnan(hi), np.inf, hi), axis=-1)
-            idx = np.unique(
-                np.nanargmin(np.where(np.isnan(hi), np.inf, hi), axis=-1)[np.isfinite(best)]
-            )
-            idx = idx[
-                grid[np.minimum(idx + 1, grid.size - 1)] > grid[np.maximum(idx - 1, 0)] * (1 + tol)
-            ]
-            if not idx.size:
-                break
-            extra = np.unique(
-                np.concatenate(
-                    [
-                        np.geomspace(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)], 9)
-                        for i in idx
-                    ]
-                )
-            )
-            extra = np.setdiff1d(extra, grid)
-            Ye = prob.response(extra)
-            lo_e, hi_e = _kappa_search(
-                Ye, extra, operator, environment, cap, tol, prune, start=best if prune else None
-            )
-            order = np.argsort(np.concatenate([grid, extra]))
-            grid = np.concatenate([grid, extra])[order]
-            Y = np.concatenate([Y, Ye], axis=-3)[..., order, :, :]
-            lo = np.concatenate([lo, lo_e], axis=-1)[..., order]
-            hi = np.concatenate([hi, hi_e], axis=-1)[..., order]
+    lo, hi = _kappa_search(prob.Y, w, operator, environment, cap, tol, prune)
     hi_f = np.where(np.isnan(hi), np.inf, hi)
     k_idx = np.argmin(hi_f, axis=-1)
     upper = np.take_along_axis(hi_f, k_idx[..., None], axis=-1)[..., 0]
     lower = np.min(lo, axis=-1)
+    w_star = w[k_idx]
+    Yc = np.take_along_axis(prob.Y, k_idx[..., None, None, None], axis=-3)[..., 0, :, :]
+    refined = np.zeros(batch, dtype=bool)
+    if refine and prob.response_at is not None:
+        k_ref, k_ref_low, w_ref, Y_ref = _refine(prob, w, hi, operator, environment, cap, tol)
+        refined = k_ref < upper
+        upper = np.where(refined, k_ref, upper)
+        lower = np.where(refined, np.minimum(lower, k_ref_low), lower)
+        w_star = np.where(refined, w_ref, w_star)
+        Yc = np.where(refined[..., None, None], Y_ref, Yc)
     kappa0 = np.full(batch, np.inf)
     if prob.realization is not None:
         kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
@@ -491,9 +580,8 @@ def robust_stability_margin(
     )
     upper = np.minimum(np.minimum(upper, kappa0), cap)
     lower = np.minimum(np.minimum(lower, kappa0), cap)
-    w_crit = np.where(capped == "", grid[k_idx], np.where(capped == "zero frequency", 0.0, np.nan))
+    w_crit = np.where(capped == "", w_star, np.where(capped == "zero frequency", 0.0, np.nan))
     # Destabilizing parameters at (ω*, κ = upper).
-    Yc = np.take_along_axis(Y, k_idx[..., None, None, None], axis=-3)[..., 0, :, :]
     det = Yc[..., 0, 0] * Yc[..., 1, 1] - Yc[..., 0, 1] * Yc[..., 1, 0]
     wc = np.where(np.isfinite(w_crit) & (w_crit > 0), w_crit, 1.0)
     (co, ao, bo), (ce, ae, be) = operator.rectangle(wc.ravel()), environment.rectangle(wc.ravel())
@@ -540,7 +628,7 @@ def robust_stability_margin(
         upper=_scalar(upper),
         critical_frequency=_scalar(np.where(unstable, np.nan, w_crit)),
         destabilizing=ordered,
-        omega=grid if method == "exact" else w,
+        omega=w,
         per_frequency=per_frequency,
         mu_upper=mu_up,
         mu_lower=mu_low,
@@ -554,3 +642,46 @@ def robust_stability_margin(
             else ("no destabilizing witness found at some points",)
         ),
     )
+
+
+def complementary_stability(
+    twoport: TwoPort | control.LTI,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    omega: ArrayLike | None = None,
+    *,
+    axis: int | str = "z",
+) -> bool | NDArray:
+    """Classification margin ≥ 1 on the frequency grid, without computing the margin.
+
+    Stable nominal loop, no zero of det(I + Y Z) on the unscaled boxes at any grid frequency
+    (exact test per frequency), no real pole through s = 0 and no mass reaching zero inside
+    the boxes. It agrees with ``robust_stability_margin(...).complementary_stable`` computed
+    on the same grid without refinement.
+
+    Parameters
+    ----------
+    twoport : TwoPort or python-control 2x2 LTI
+    operator, environment : UncertainImpedance
+    omega : array_like, optional
+        Frequencies (rad/s); the seed's grid by default.
+    axis : int or str
+        Cartesian axis of a :class:`TwoPort`.
+    """
+    w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
+    prob = _problem(twoport, w, axis)
+    stable, _ = nominal_stability(*prob.realization, operator, environment)
+    batch = prob.Y.shape[:-3]
+    n = int(np.prod(batch))
+    wi = np.tile(np.arange(w.size), n)
+    ro, re = operator.rectangle(w), environment.rectangle(w)
+    zero = _decide(
+        prob.Y.reshape(-1, 2, 2),
+        tuple(r[wi] for r in ro),
+        tuple(r[wi] for r in re),
+        np.ones(wi.size),
+    ).reshape(*batch, w.size)
+    kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
+    cap = min(operator.mass_limit, environment.mass_limit)
+    out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1) & (kappa0 > 1.0) & (cap > 1.0)
+    return _scalar(out)

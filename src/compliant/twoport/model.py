@@ -386,6 +386,39 @@ class TwoPort:
         b = self.basis(omega)
         return b.axis_response(*self._regulator_responses(b.omega), axis)
 
+    def axis_response_at(self, omega: ArrayLike, axis: int | str) -> NDArray:
+        """Per-axis two-port at frequencies of its own for every regulator parameter set.
+
+        Parameters
+        ----------
+        omega : array_like, shape (*batch, k)
+            Positive frequencies (rad/s), one row per parameter set.
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+
+        Returns
+        -------
+        ndarray, shape (*batch, k, 2, 2)
+        """
+        w = np.asarray(omega, dtype=float)
+        unique, inverse = np.unique(w, return_inverse=True)
+        b = self.basis(unique)
+        k = _axis_index(axis)
+        idx = [k, 6 + k]
+        Y0 = b.Y0[:, idx][:, :, idx][inverse.reshape(w.shape)]
+        n = (b.N[:, idx, k] * b.path[:, None])[inverse.reshape(w.shape)]
+        if self.outer_loop.sample_time is None:
+            go = self.regulator_o.frequency_response_at(w)
+            ge = self.regulator_e.frequency_response_at(w)
+        else:
+            T = self.outer_loop.sample_time
+            warped = (2.0 / T) * np.tan(w * T / 2.0)
+            go = self.regulator_o.frequency_response_at(warped)
+            ge = self.regulator_e.frequency_response_at(warped)
+        go, ge = np.broadcast_arrays(go, ge)
+        g = np.stack([go, ge], axis=-1)
+        return Y0 + n[..., :, None] * g[..., None, :]
+
     # -- state space --------------------------------------------------------------------------
 
     def _mechanical_state_space(self) -> control.StateSpace:

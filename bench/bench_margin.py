@@ -34,17 +34,20 @@ def main() -> None:
     human, wall = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
     w = DEFAULT_OMEGA
 
-    t0 = time.perf_counter()
-    twoport = TwoPort.from_robot(robot, q, regulator_o=grid)
-    exact = robust_stability_margin(twoport, human, wall, omega=w)
-    t_exact = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    classes = complementary_stability(
-        TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w
-    )
-    t_class = time.perf_counter() - t0
-    agree = np.mean(classes == exact.complementary_stable)
+    timings = {}
+    results = {}
+    for extend in (False, True):
+        t0 = time.perf_counter()
+        twoport = TwoPort.from_robot(robot, q, regulator_o=grid)
+        results[extend] = robust_stability_margin(twoport, human, wall, omega=w, extend=extend)
+        timings["map", extend] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        classes = complementary_stability(
+            TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w, extend=extend
+        )
+        timings["class", extend] = time.perf_counter() - t0
+        timings["agree", extend] = np.mean(classes == results[extend].complementary_stable)
+    exact = results[False]
 
     rng = np.random.default_rng(1)
     stable_points = np.argwhere(exact.nominal_stable)
@@ -53,26 +56,30 @@ def main() -> None:
     worst = 0.0
     for i, j in picks:
         one = TwoPort.from_robot(robot, q, regulator_o=grid.at((int(i), int(j))))
-        mu = robust_stability_margin(one, human, wall, omega=w, method="mu")
-        exact_grid = robust_stability_margin(one, human, wall, omega=w, refine=False)
+        mu = robust_stability_margin(one, human, wall, omega=w, method="mu", extend=False)
+        exact_grid = robust_stability_margin(one, human, wall, omega=w, refine=False, extend=False)
         ok = mu.lower <= exact_grid.margin * (1 + 1e-5) <= mu.upper * (1 + 1e-5)
         worst = max(worst, 0.0 if ok else 1.0)
     t_mu = (time.perf_counter() - t0) / N_SAMPLE * grid.batch_shape[0] * grid.batch_shape[1]
 
-    print(f"exact margin map, 2,500 points x 200 frequencies (with refinement): {t_exact:7.2f} s")
+    for extend, label in (
+        (False, "seed grid, 200 frequencies"),
+        (True, "extended grid, 450 frequencies"),
+    ):
+        print(
+            f"{label}: exact margin map {timings['map', extend]:.2f} s; classification "
+            f"{timings['class', extend]:.2f} s (agrees with the refined map on "
+            f"{timings['agree', extend]:.1%}); complementary stable "
+            f"{np.mean(results[extend].complementary_stable):.1%}"
+        )
     print(
-        f"classification margin >= 1 (complementary_stability):         {t_class:7.2f} s "
-        f"(agrees with the refined map on {agree:.1%} of the grid)"
-    )
-    print(f"mu sweep with ab13md, extrapolated from {N_SAMPLE} points:           {t_mu:9.0f} s")
-    print(
-        f"speed-up of the exact map against the mu sweep: {t_mu / t_exact:,.0f}x; "
-        f"classification: {t_mu / t_class:,.0f}x"
+        f"mu sweep with ab13md on the seed grid, extrapolated from {N_SAMPLE} points: {t_mu:.0f} s"
     )
     print(
-        f"complementary stable: {np.mean(exact.complementary_stable):.1%} of the grid; "
-        f"exact within the mu bounds at all sampled points: {worst == 0.0}"
+        f"speed-up against the mu sweep (seed grid): map {t_mu / timings['map', False]:,.0f}x,"
+        f" classification {t_mu / timings['class', False]:,.0f}x"
     )
+    print(f"exact within the mu bounds at all sampled points: {worst == 0.0}")
 
 
 if __name__ == "__main__":

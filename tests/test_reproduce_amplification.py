@@ -31,6 +31,12 @@ def test_study_numbers(study):
     assert study.costs["C_beta"][-1, 0] < study.costs["C_beta"][0, 0]
     assert study.costs["C_I"][i, -1] > study.costs["C_I"][i, 0]
     assert len(study.sensitivity) == 10
+    stable = np.asarray(study.margins.complementary_stable)
+    assert 0.2 < stable.mean() < 0.95  # the map has both regions
+    # Stable at low gain, not at the highest gain (fast time constant).
+    assert stable[0, 0] and not stable[-1, 0]
+    mu, ex = study.mu_example, study.exact_example
+    assert mu.lower <= ex.margin * (1 + 1e-5) <= mu.upper * (1 + 1e-5)
 
 
 def test_cli_writes_the_amplification_report(tmp_path):
@@ -45,9 +51,13 @@ def test_cli_writes_the_amplification_report(tmp_path):
             "cost_amplification.png",
             "cost_transparency.png",
             "cost_itae.png",
+            "stability_margin.png",
+            "mu_bounds.png",
             "summary.md",
         ]
     )
     text = (out / "summary.md").read_text(encoding="utf-8")
     assert "## Sensitivity to the assumed joint parameters" in text
     assert "reduced model stable" in text
+    assert "## Complementary stability, z axis" in text
+    assert "at every frequency: yes" in text

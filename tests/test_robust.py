@@ -114,8 +114,8 @@ def test_exact_margin_lies_within_the_mu_bounds(seed):
         ss = control.ss(Y)
         if nominal_stability(ss.A, ss.B, ss.C, op, env)[0]:
             break
-    exact = robust_stability_margin(Y, op, env, omega=w, refine=False)
-    mu = robust_stability_margin(Y, op, env, omega=w, method="mu")
+    exact = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
+    mu = robust_stability_margin(Y, op, env, omega=w, method="mu", extend=False)
     k = exact.per_frequency
     finite = np.isfinite(k)
     # Per frequency: 1/μ_upper ≤ κ(ω) (the real μ is bounded by ab13md) and κ(ω) = 1/μ_lower.
@@ -129,8 +129,8 @@ def test_collocated_two_port_brackets_too():
     w = np.logspace(-1, 3, 16)
     op = UncertainImpedance(m=(0.5, 1.5), c=(2.0, 8.0), k=(50.0, 150.0))
     env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
-    exact = robust_stability_margin(Y, op, env, omega=w, refine=False)
-    mu = robust_stability_margin(Y, op, env, omega=w, method="mu")
+    exact = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
+    mu = robust_stability_margin(Y, op, env, omega=w, method="mu", extend=False)
     assert mu.lower <= exact.margin * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
 
 
@@ -150,16 +150,16 @@ def test_kuka_margin_map_against_mu_at_sampled_points():
     grid = Admittance(gain=gains[:, None], time_constant=taus[None, :])
     tp = TwoPort.from_robot(robot, q, regulator_o=grid)
     w = np.logspace(-2, 2, 40)
-    res = robust_stability_margin(tp, HUMAN, WALL, omega=w, refine=False)
+    res = robust_stability_margin(tp, HUMAN, WALL, omega=w, refine=False, extend=False)
     assert np.shape(res.margin) == (3, 2)
     assert res.complementary_stable[0, 0] and not res.complementary_stable[2, 0]
     sampled = [(i, j) for i in range(3) for j in range(2) if res.nominal_stable[i, j]]
     assert len(sampled) >= 2
     for i, j in sampled[-2:]:
         one = TwoPort.from_robot(robot, q, regulator_o=grid.at((i, j)))
-        mu = robust_stability_margin(one, HUMAN, WALL, omega=w, method="mu")
+        mu = robust_stability_margin(one, HUMAN, WALL, omega=w, method="mu", extend=False)
         assert mu.lower <= res.margin[i, j] * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
-        single = robust_stability_margin(one, HUMAN, WALL, omega=w, refine=False)
+        single = robust_stability_margin(one, HUMAN, WALL, omega=w, refine=False, extend=False)
         assert single.margin == pytest.approx(res.margin[i, j], rel=1e-5)
 
 
@@ -171,8 +171,8 @@ def test_frequency_response_input_needs_a_stability_statement():
     env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
     with pytest.raises(ShapeError, match="nominal_stable"):
         robust_stability_margin(Yw, op, env, omega=w)
-    res = robust_stability_margin(Yw, op, env, omega=w, nominal_stable=True)
-    model = robust_stability_margin(Y, op, env, omega=w, refine=False)
+    res = robust_stability_margin(Yw, op, env, omega=w, nominal_stable=True, extend=False)
+    model = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
     assert res.margin == pytest.approx(model.margin, rel=1e-6)
     assert res.nominal_stability_method == "stated" and res.notes
 
@@ -235,5 +235,10 @@ def test_exact_zero_test_against_sampling():
         r = np.maximum(np.abs((zo - co[i]).real) / ao[i], np.abs((zo - co[i]).imag) / bo[i])
         if r.min() <= 0.98:
             assert hit[i]  # a sampled solution well inside must be found
-        if r.min() > 1.5 and not hit[i]:
-            continue
+        if hit[i]:
+            # A reported zero has a sampled near-solution once the boxes grow by 30 %
+            # (the sampling can miss thin regions near the Möbius pole of exact solutions).
+            z2 = ce[i] + 1.3 * (ae[i] * X + 1j * be[i] * Yg)
+            zo2 = -(1 + yee[i] * z2) / (yoo[i] + det[i] * z2)
+            r2 = np.maximum(np.abs((zo2 - co[i]).real) / ao[i], np.abs((zo2 - co[i]).imag) / bo[i])
+            assert r2.min() <= 1.3

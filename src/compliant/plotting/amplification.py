@@ -126,6 +126,54 @@ def _cost_map(
     return _save(fig, path)
 
 
+def _margin_map(
+    study: AmplificationStudy, gains: NDArray, time_constants: NDArray, path: Path
+) -> Path:
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    margin = np.asarray(study.margins.margin, dtype=float)
+    shown = np.ma.masked_where(margin < 1.0, margin)
+    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    ax.pcolormesh(
+        gains,
+        time_constants,
+        np.ones_like(margin).T,
+        shading="auto",
+        cmap=ListedColormap(["white"]),
+    )
+    mesh = ax.pcolormesh(
+        gains, time_constants, shown.T, shading="auto", vmin=1.0, vmax=float(np.nanmax(margin))
+    )
+    ax.contour(gains, time_constants, margin.T, levels=[1.0], colors="k", linewidths=1)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("β_o/c_v (m/(N·s))")
+    ax.set_ylabel("m_v/c_v (s)")
+    ax.set_title("Robust stability margin, z (Fig. 2.7 analogue; white: < 1)")
+    fig.colorbar(mesh, ax=ax, label="margin (–)")
+    return _save(fig, path)
+
+
+def _mu_curve(study: AmplificationStudy, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    mu, ex = study.mu_example, study.exact_example
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    w = mu.omega
+    ax.semilogx(w, mu.mu_upper, label="μ upper bound (ab13md)")
+    ax.semilogx(w, mu.mu_lower, linestyle="--", label="μ lower bound (destabilizing Δ)")
+    with np.errstate(divide="ignore"):
+        ax.semilogx(ex.omega, 1.0 / ex.per_frequency, "k.", markersize=4, label="exact 1/κ(ω)")
+    ax.axhline(1.0, color="0.5", linewidth=0.8)
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel("μ (–)")
+    ax.set_title("Per-frequency μ bounds and the exact curve, z axis")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
 def amplification_figures(
     study: AmplificationStudy,
     trajectory: NDArray,
@@ -163,4 +211,6 @@ def amplification_figures(
             "ITAE cost C_I, z (Fig. 2.10 analogue)",
             out / "cost_itae.png",
         ),
+        _margin_map(study, gains, time_constants, out / "stability_margin.png"),
+        _mu_curve(study, out / "mu_bounds.png"),
     ]

@@ -10,6 +10,7 @@ reduction of app. 2.9.2, and a sensitivity study of the assumed joint parameters
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from numpy.typing import NDArray
 from compliant.controllers import Admittance
 from compliant.robots import KUKA_LWR4_POSES, ElasticJointRobot, kuka_lwr4, kuka_lwr4_trajectory
 from compliant.robots.kuka_lwr4 import load_kuka_lwr4_data
+from compliant.robust import RobustStabilityMargin, robust_stability_margin
 from compliant.twoport import (
     DEFAULT_OMEGA,
     OuterLoop,
@@ -30,6 +32,7 @@ from compliant.twoport import (
     transmitted_impedance_min,
     transparency_cost,
 )
+from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
     "AMPLIFICATION",
@@ -44,9 +47,13 @@ AMPLIFICATION = 5.0
 #: The admittance of the seed's impact tests: β_o/c_v = 0.017, m_v/c_v = 0.005 (§2.6.2).
 REFERENCE_REGULATOR = Admittance(gain=0.017, time_constant=0.005)
 #: The (β_o/c_v, m_v/c_v) grid of the cost maps, log-spaced.
-GAIN_GRID = np.logspace(-3, np.log10(0.05), 50)
+GAIN_GRID = np.logspace(-3, np.log10(0.3), 50)
 TIME_CONSTANT_GRID = np.logspace(np.log10(0.002), np.log10(0.2), 50)
 TRANSLATIONS = ("x", "y", "z")
+#: A regulator near the stability boundary, for the μ-against-exact comparison.
+MU_EXAMPLE_REGULATOR = Admittance(gain=0.05, time_constant=0.005)
+#: Coarse grid of the μ comparison (ab13md costs ~10–300 ms per frequency here).
+MU_OMEGA = np.logspace(-2, 2, 60)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,6 +81,16 @@ class AmplificationStudy:
         Cartesian compliance J K_θ⁻¹ Jᵀ at q, K_θ = I (eq. 2.36).
     sensitivity : list of dict
         One row per varied parameter: label, factor, relative change of Y_z and the costs.
+    margins : RobustStabilityMargin
+        Exact margin map over the grid, z axis, human operator and stiff environment (§2.5.2).
+    margin_seconds : float
+        Time of the exact margin map in this run (s).
+    mu_example : RobustStabilityMargin
+        μ bounds on a coarse grid for :data:`MU_EXAMPLE_REGULATOR`.
+    exact_example : RobustStabilityMargin
+        The exact method for the same two-port and grid.
+    impact_margins : dict
+        β_o/c_v of the seed's impact tests (m_v/c_v = 0.005 s) → exact margin.
     """
 
     robot: ElasticJointRobot
@@ -86,6 +103,11 @@ class AmplificationStudy:
     reduced: ReducedModel
     compliance: NDArray
     sensitivity: list[dict[str, float | str]]
+    margins: RobustStabilityMargin
+    margin_seconds: float
+    mu_example: RobustStabilityMargin
+    exact_example: RobustStabilityMargin
+    impact_margins: dict[float, float]
 
 
 def _costs_at(robot: ElasticJointRobot, q: NDArray, regulator: Admittance) -> dict[str, NDArray]:
@@ -163,6 +185,24 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
     )
     grid = Admittance(gain=GAIN_GRID[:, None], time_constant=TIME_CONSTANT_GRID[None, :])
     reference = TwoPort.from_robot(robot, q, regulator_o=REFERENCE_REGULATOR)
+    human, wall = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
+    t0 = time.perf_counter()
+    margins = robust_stability_margin(
+        TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w
+    )
+    margin_seconds = time.perf_counter() - t0
+    example = TwoPort.from_robot(robot, q, regulator_o=MU_EXAMPLE_REGULATOR)
+    impact = {
+        g: float(
+            robust_stability_margin(
+                TwoPort.from_robot(robot, q, regulator_o=Admittance(gain=g, time_constant=0.005)),
+                human,
+                wall,
+                omega=w,
+            ).margin
+        )
+        for g in (0.0115, 0.017, 0.033)
+    }
     return AmplificationStudy(
         robot=robot,
         q=q,
@@ -174,6 +214,11 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
         reduced=reference.reduced_axis_model("z"),
         compliance=robot.cartesian_compliance(q),
         sensitivity=_sensitivity(robot, q),
+        margins=margins,
+        margin_seconds=margin_seconds,
+        mu_example=robust_stability_margin(example, human, wall, omega=MU_OMEGA, method="mu"),
+        exact_example=robust_stability_margin(example, human, wall, omega=MU_OMEGA, refine=False),
+        impact_margins=impact,
     )
 
 
@@ -261,6 +306,36 @@ def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
             f"| {row['parameter']} | {row['factor']:g} | {row['max_rel_change_Y']:.3g} "
             f"| {row['C_beta']:.3g} | {row['C_T']:.3g} | {row['C_I']:.3g} |"
         )
+    m = study.margins
+    stable = np.asarray(m.complementary_stable)
+    mu, ex = study.mu_example, study.exact_example
+    k = ex.per_frequency
+    finite = np.isfinite(k)
+    inside = bool(np.all(1.0 / mu.mu_upper[finite] <= k[finite] * (1 + 1e-5)))
+    lines += [
+        "",
+        "## Complementary stability, z axis (Fig. 2.7 analogue)",
+        "",
+        "Human operator m ∈ [0.1, 4.1] kg, c ∈ [0.01, 41] N·s/m, k ∈ [1, 401] N/m; stiff "
+        "environment m ∈ [0.1, 1] kg, c ∈ [50, 300] N·s/m, k ∈ [4e4, 2.6e5] N/m (§2.5.2). "
+        "Exact method (docs/robust.md) on the seed's 200 frequencies with refinement.",
+        "",
+        f"- complementary stable (margin ≥ 1): {stable.mean():.1%} of the "
+        f"{stable.size} grid points; nominally unstable: "
+        f"{np.mean(~np.asarray(m.nominal_stable)):.1%}",
+        f"- margins are capped at {min(UncertainImpedance.human().mass_limit, 1e9):.3g}, where "
+        "the human mass box reaches zero (the loop's degree would change): "
+        f"{np.mean(np.asarray(m.capped_by) == 'mass'):.1%} of the grid",
+        "- margin at the impact-test gains (m_v/c_v = 0.005 s, §2.6.2): "
+        + ", ".join(f"β_o/c_v = {g:g}: {v:.4f}" for g, v in study.impact_margins.items()),
+        f"- exact margin map computed in {study.margin_seconds:.2f} s in this run",
+        "",
+        f"μ against exact for β_o/c_v = {float(MU_EXAMPLE_REGULATOR.gain):g}, m_v/c_v = "
+        f"{float(MU_EXAMPLE_REGULATOR.time_constant):g} s on {MU_OMEGA.size} frequencies: "
+        f"μ bounds give a margin in [{mu.lower:.4f}, {mu.upper:.4f}], the exact method "
+        f"{ex.margin:.4f} on the same grid; 1/μ_upper(ω) ≤ κ(ω) at every frequency: "
+        f"{'yes' if inside else 'NO'}.",
+    ]
     lines += ["", "## Figures", ""] + [f"- `{f.name}`" for f in figures]
     return "\n".join(lines) + "\n"
 

@@ -27,6 +27,9 @@ __all__ = ["DEFAULT_OMEGA", "RobustStabilityMargin", "nominal_stability", "robus
 
 #: The seed's grid: 200 log-spaced frequencies in [1e-2, 1e2] rad/s.
 DEFAULT_OMEGA = np.logspace(-2, 2, 200)
+#: Decades searched below and above the requested grid (see :func:`extended_grid`).
+EXTENSION_BELOW = 2.0
+EXTENSION_ABOVE = 3.0
 #: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
 REFINE_ROUNDS = 16
 
@@ -40,8 +43,9 @@ class RobustStabilityMargin:
     method : {"exact", "mu"}
     margin : float or ndarray
         The stability margin κ: exact method, the bracket's upper end (a destabilizing
-        parameter set exists at κ ≤ upper, none below lower); μ method, the guaranteed
-        lower bound 1/sup μ_upper. ≥ 1 means complementary stable.
+        parameter set exists at κ ≤ upper, none below lower on the analysed frequencies);
+        μ method, 1/sup μ_upper over the grid, a lower bound of the margin on that grid.
+        ≥ 1 means complementary stable.
     lower, upper : float or ndarray
         Bounds on the margin.
     critical_frequency : float or ndarray
@@ -50,7 +54,8 @@ class RobustStabilityMargin:
     destabilizing : dict of str to float or ndarray
         m_o, c_o, k_o, m_e, c_e, k_e of a destabilizing pair at the margin (NaN if capped).
     omega : ndarray
-        Frequencies analysed (rad/s), including refinement points.
+        Frequency grid analysed (rad/s): the requested one, extended unless ``extend`` is
+        False; refinement points are not listed.
     per_frequency : ndarray, shape (..., n_omega)
         Exact: κ(ω), the smallest box scale with det(I + Y Z) = 0 at jω (∞ where ≥ the cap;
         NaN where pruned because it cannot lower the minimum). μ: 1/μ_upper(ω).
@@ -90,6 +95,26 @@ class RobustStabilityMargin:
         out = np.asarray(self.margin) >= 1.0
         out &= np.asarray(self.nominal_stable)
         return bool(out) if out.ndim == 0 else out
+
+
+def extended_grid(omega: ArrayLike) -> NDArray:
+    """``omega`` with EXTENSION_BELOW decades below and EXTENSION_ABOVE above, at its density.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n_omega,)
+        Positive, increasing frequencies (rad/s).
+    """
+    w = np.unique(frequency_grid(omega))
+    decades = max(np.log10(w[-1] / w[0]), 1.0)
+    density = max(w.size / decades, 20.0)
+    below = np.logspace(
+        np.log10(w[0]) - EXTENSION_BELOW, np.log10(w[0]), int(density * EXTENSION_BELOW) + 1
+    )[:-1]
+    above = np.logspace(
+        np.log10(w[-1]), np.log10(w[-1]) + EXTENSION_ABOVE, int(density * EXTENSION_ABOVE) + 1
+    )[1:]
+    return np.concatenate([below, w, above])
 
 
 # -- nominal stability -----------------------------------------------------------------------
@@ -141,7 +166,10 @@ def nominal_stability(
     Acl[..., N:, :N] = C[..., springs, :]
     poles = np.linalg.eigvals(Acl)
     Y0 = -C @ np.linalg.solve(A, B)
-    rank = np.linalg.matrix_rank(Y0[..., :, springs] * k[springs], tol=None)
+    YK = Y0[..., :, springs] * k[springs]
+    # Rank against the scale of the loop (not of YK itself, which may vanish).
+    scale_yk = np.abs(CB).max(axis=(-2, -1)) * max(float(np.abs(k).max()), 1.0) + 1e-300
+    rank = np.linalg.matrix_rank(YK, tol=1e-9 * scale_yk)
     structural = nk - rank
     order = np.argsort(np.abs(poles), axis=-1)
     poles = np.take_along_axis(poles, order, axis=-1)
@@ -477,6 +505,7 @@ def robust_stability_margin(
     complexify: float = 0.0,
     tol: float = 1e-6,
     refine: bool = True,
+    extend: bool = True,
 ) -> RobustStabilityMargin:
     """Robust stability margin of a per-axis two-port against two uncertain impedances.
 
@@ -506,6 +535,10 @@ def robust_stability_margin(
     refine : bool
         Refine the critical frequency between grid points (needs a model, not only a
         frequency response).
+    extend : bool
+        Also search EXTENSION_BELOW decades below and EXTENSION_ABOVE decades above the grid
+        (:func:`extended_grid`): a loop can lose stability at a structural resonance above
+        the band of interest. ``False`` analyses the given grid only, as the seed does.
 
     Returns
     -------
@@ -526,6 +559,12 @@ def robust_stability_margin(
     if np.any(w <= 0):
         raise ShapeError("omega must be positive")
     notes: list[str] = []
+    if extend and isinstance(twoport, TwoPort | control.LTI):
+        w = extended_grid(w)
+        notes.append(
+            f"grid extended to [{w[0]:.3g}, {w[-1]:.3g}] rad/s: crossings outside "
+            "the requested band count too"
+        )
     if isinstance(twoport, TwoPort | control.LTI):
         prob = _problem(twoport, w, axis)
         if nominal_stable is not None:
@@ -544,7 +583,8 @@ def robust_stability_margin(
             )
         prob = _Problem(Y, w, None, None, "stated")
         stable = np.broadcast_to(np.asarray(nominal_stable, dtype=bool), Y.shape[:-3])
-        notes.append("zero-frequency crossings and refinement need a model; not checked")
+        notes.append("zero-frequency crossings, refinement and the grid extension need a "
+                     "model; not done")
     batch = prob.Y.shape[:-3]
     stable = np.broadcast_to(stable, batch)
     if not np.any(stable):
@@ -651,6 +691,7 @@ def complementary_stability(
     omega: ArrayLike | None = None,
     *,
     axis: int | str = "z",
+    extend: bool = True,
 ) -> bool | NDArray:
     """Classification margin ≥ 1 on the frequency grid, without computing the margin.
 
@@ -667,8 +708,11 @@ def complementary_stability(
         Frequencies (rad/s); the seed's grid by default.
     axis : int or str
         Cartesian axis of a :class:`TwoPort`.
+    extend : bool
+        Search beyond the grid as :func:`robust_stability_margin` does.
     """
     w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
+    w = extended_grid(w) if extend else w
     prob = _problem(twoport, w, axis)
     stable, _ = nominal_stability(*prob.realization, operator, environment)
     batch = prob.Y.shape[:-3]

@@ -583,8 +583,9 @@ def robust_stability_margin(
             )
         prob = _Problem(Y, w, None, None, "stated")
         stable = np.broadcast_to(np.asarray(nominal_stable, dtype=bool), Y.shape[:-3])
-        notes.append("zero-frequency crossings, refinement and the grid extension need a "
-                     "model; not done")
+        notes.append(
+            "zero-frequency crossings, refinement and the grid extension need a model; not done"
+        )
     batch = prob.Y.shape[:-3]
     stable = np.broadcast_to(stable, batch)
     if not np.any(stable):

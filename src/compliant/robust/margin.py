@@ -533,8 +533,8 @@ def robust_stability_margin(
     tol : float
         Relative width of the exact bracket.
     refine : bool
-        Refine the critical frequency between grid points (needs a model, not only a
-        frequency response).
+        Refine the critical frequency between grid points (exact method with a model; the μ
+        method stays on the grid).
     extend : bool
         Also search EXTENSION_BELOW decades below and EXTENSION_ABOVE decades above the grid
         (:func:`extended_grid`): a loop can lose stability at a structural resonance above
@@ -555,6 +555,9 @@ def robust_stability_margin(
         raise ShapeError(f"method must be 'exact' or 'mu', got {method!r}")
     if not (np.isfinite(tol) and 0 < tol < 0.1):
         raise ShapeError("tol must lie in (0, 0.1)")
+    # μ is evaluated on the grid only; its bracket, critical frequency and destabilizing
+    # values then all refer to the grid.
+    refine = refine and method == "exact"
     w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
     if np.any(w <= 0):
         raise ShapeError("omega must be positive")

@@ -87,6 +87,8 @@ class AmplificationStudy:
         Time of the exact margin map in this run (s).
     mu_example : RobustStabilityMargin
         μ bounds on a coarse grid for :data:`MU_EXAMPLE_REGULATOR`.
+    mu_seconds : float
+        Time of that μ computation in this run (s).
     exact_example : RobustStabilityMargin
         The exact method for the same two-port and grid.
     impact_margins : dict
@@ -106,6 +108,7 @@ class AmplificationStudy:
     margins: RobustStabilityMargin
     margin_seconds: float
     mu_example: RobustStabilityMargin
+    mu_seconds: float
     exact_example: RobustStabilityMargin
     impact_margins: dict[float, float]
 
@@ -192,6 +195,11 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
     )
     margin_seconds = time.perf_counter() - t0
     example = TwoPort.from_robot(robot, q, regulator_o=MU_EXAMPLE_REGULATOR)
+    t0 = time.perf_counter()
+    mu_example = robust_stability_margin(
+        example, human, wall, omega=MU_OMEGA, method="mu", extend=False
+    )
+    mu_seconds = time.perf_counter() - t0
     impact = {
         g: float(
             robust_stability_margin(
@@ -216,8 +224,11 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
         sensitivity=_sensitivity(robot, q),
         margins=margins,
         margin_seconds=margin_seconds,
-        mu_example=robust_stability_margin(example, human, wall, omega=MU_OMEGA, method="mu"),
-        exact_example=robust_stability_margin(example, human, wall, omega=MU_OMEGA, refine=False),
+        mu_example=mu_example,
+        mu_seconds=mu_seconds,
+        exact_example=robust_stability_margin(
+            example, human, wall, omega=MU_OMEGA, refine=False, extend=False
+        ),
         impact_margins=impact,
     )
 
@@ -334,7 +345,10 @@ def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
         f"{float(MU_EXAMPLE_REGULATOR.time_constant):g} s on {MU_OMEGA.size} frequencies: "
         f"μ bounds give a margin in [{mu.lower:.4f}, {mu.upper:.4f}], the exact method "
         f"{ex.margin:.4f} on the same grid; 1/μ_upper(ω) ≤ κ(ω) at every frequency: "
-        f"{'yes' if inside else 'NO'}.",
+        f"{'yes' if inside else 'NO'}. The μ bounds for this one two-port took "
+        f"{study.mu_seconds:.1f} s ({study.mu_seconds / MU_OMEGA.size * 1e3:.0f} ms per "
+        "frequency), the exact margin map of all grid points above "
+        f"{study.margin_seconds:.1f} s.",
     ]
     lines += ["", "## Figures", ""] + [f"- `{f.name}`" for f in figures]
     return "\n".join(lines) + "\n"

@@ -18,6 +18,7 @@ from compliant import (
 from compliant.design.impedance_design import _eigenstructure
 from compliant.errors import (
     DefectiveImpedanceError,
+    ParameterError,
     PoleCollisionError,
     ShapeError,
     SingularEigenvectorMatrixError,
@@ -87,7 +88,7 @@ def test_force_free_inertia_removes_the_feedforward():
     d = design_impedance_controller(plant, TargetImpedance(J=J, C=CASE2.C, K=CASE2.K))
     assert np.abs(d.Gd).max() < 1e-10 * np.abs(d.G).max()
     np.testing.assert_allclose(force_free_inertia(plant, gamma=2.0), 2 * J)  # eq. 5.42
-    with pytest.raises(ShapeError):
+    with pytest.raises(ParameterError):
         force_free_inertia(plant, gamma=0.0)
 
 

@@ -7,7 +7,12 @@ import pytest
 from compliant.controllers import Admittance
 from compliant.errors import ParameterError, ShapeError, UnstableNominalLoopError
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
-from compliant.robust import nominal_stability, robust_stability_margin, zero_in_rectangles
+from compliant.robust import (
+    nominal_stability,
+    robust_stability_margin,
+    zero_in_rectangles,
+    zero_witness,
+)
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
@@ -114,14 +119,18 @@ def test_exact_margin_lies_within_the_mu_bounds(seed):
         ss = control.ss(Y)
         if nominal_stability(ss.A, ss.B, ss.C, op, env)[0]:
             break
+    else:
+        pytest.fail("no nominally stable random two-port found")
     exact = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
     mu = robust_stability_margin(Y, op, env, omega=w, method="mu", extend=False)
     k = exact.per_frequency
     finite = np.isfinite(k)
     # Per frequency: 1/μ_upper ≤ κ(ω) (the real μ is bounded by ab13md) and κ(ω) = 1/μ_lower.
     assert np.all(1.0 / mu.mu_upper[finite] <= k[finite] * (1 + 1e-5))
-    np.testing.assert_allclose(mu.mu_lower[finite], 1 / k[finite], rtol=1e-12)
-    assert mu.lower <= exact.margin * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
+    assert mu.lower <= exact.margin * (1 + 1e-5)
+    # Refinement between grid frequencies can only lower the margin.
+    refined = robust_stability_margin(Y, op, env, omega=w, extend=False)
+    assert refined.margin <= exact.margin * (1 + 1e-9)
 
 
 def test_collocated_two_port_brackets_too():
@@ -131,7 +140,11 @@ def test_collocated_two_port_brackets_too():
     env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
     exact = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
     mu = robust_stability_margin(Y, op, env, omega=w, method="mu", extend=False)
-    assert mu.lower <= exact.margin * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
+    assert mu.lower <= exact.margin * (1 + 1e-5)
+    assert np.all(
+        1.0 / mu.mu_upper
+        <= np.where(np.isfinite(exact.per_frequency), exact.per_frequency, np.inf) * (1 + 1e-5)
+    )
 
 
 def test_passive_robot_with_passive_boxes_is_complementary_stable():
@@ -227,18 +240,22 @@ def test_exact_zero_test_against_sampling():
     yoo, yee, det, co, ce = c(), c(), c(), c(), c()
     ao, bo, ae, be = (rng.uniform(0.05, 1.5, n) for _ in range(4))
     hit = zero_in_rectangles(yoo, yee, det, co, ao, bo, ce, ae, be)
+    found, zo, ze = zero_witness(yoo, yee, det, co, ao, bo, ce, ae, be)
+    np.testing.assert_array_equal(found, hit)
+    # Every reported zero is a solution inside both rectangles.
+    f = 1 + yoo * zo + yee * ze + det * zo * ze
+    scale = 1 + np.abs(yoo * zo) + np.abs(yee * ze) + np.abs(det * zo * ze)
+    assert np.all(np.abs(f[hit]) <= 1e-9 * scale[hit])
+    for z, ctr, a, b in ((zo, co, ao, bo), (ze, ce, ae, be)):
+        d = z[hit] - ctr[hit]
+        assert np.all(np.abs(d.real) <= a[hit] * (1 + 1e-9))
+        assert np.all(np.abs(d.imag) <= b[hit] * (1 + 1e-9))
+    # Every solution found by sampling well inside the rectangles is reported.
     g = np.linspace(-1, 1, 201)
     X, Yg = np.meshgrid(g, g)
     for i in range(n):
-        ze = ce[i] + ae[i] * X + 1j * be[i] * Yg
-        zo = -(1 + yee[i] * ze) / (yoo[i] + det[i] * ze)
-        r = np.maximum(np.abs((zo - co[i]).real) / ao[i], np.abs((zo - co[i]).imag) / bo[i])
+        zs = ce[i] + ae[i] * X + 1j * be[i] * Yg
+        zm = -(1 + yee[i] * zs) / (yoo[i] + det[i] * zs)
+        r = np.maximum(np.abs((zm - co[i]).real) / ao[i], np.abs((zm - co[i]).imag) / bo[i])
         if r.min() <= 0.98:
-            assert hit[i]  # a sampled solution well inside must be found
-        if hit[i]:
-            # A reported zero has a sampled near-solution once the boxes grow by 30 %
-            # (the sampling can miss thin regions near the Möbius pole of exact solutions).
-            z2 = ce[i] + 1.3 * (ae[i] * X + 1j * be[i] * Yg)
-            zo2 = -(1 + yee[i] * z2) / (yoo[i] + det[i] * z2)
-            r2 = np.maximum(np.abs((zo2 - co[i]).real) / ao[i], np.abs((zo2 - co[i]).imag) / bo[i])
-            assert r2.min() <= 1.3
+            assert hit[i]

@@ -27,6 +27,8 @@ from compliant.design.robustness import (
 from compliant.environment import LinearEnvironment
 from compliant.errors import (
     DefectiveImpedanceError,
+    NonFiniteError,
+    ParameterError,
     PoleCollisionError,
     ShapeError,
     SingularEigenvectorMatrixError,
@@ -57,7 +59,7 @@ def force_free_inertia(plant: ManipulatorModel, gamma: float = 1.0) -> NDArray:
         Positive scale of the natural inertia (eq. 5.42).
     """
     if not np.isfinite(gamma) or gamma <= 0:
-        raise ShapeError(f"gamma must be positive and finite, got {gamma}")
+        raise ParameterError(f"gamma must be positive and finite, got {gamma}")
     Jc_inv = np.linalg.inv(plant.Jc)
     J = gamma * Jc_inv.T @ plant.M @ Jc_inv
     return 0.5 * (J + J.T)
@@ -81,14 +83,14 @@ def _actuator_poles(
         raise ShapeError("give exactly one of alpha or actuator_poles")
     if alpha is not None:
         if not np.isfinite(alpha) or alpha <= 0:
-            raise ShapeError(f"alpha must be positive and finite, got {alpha}")
+            raise ParameterError(f"alpha must be positive and finite, got {alpha}")
         poles = -alpha * plant.actuator_bandwidths.astype(complex)
     else:
         poles = np.asarray(actuator_poles, dtype=complex)
         if poles.shape != (plant.n,):
             raise ShapeError(f"actuator_poles must have shape ({plant.n},), got {poles.shape}")
         if not np.all(np.isfinite(poles)):
-            raise ShapeError("actuator_poles must be finite")
+            raise NonFiniteError("actuator_poles must be finite")
         if not np.allclose(np.sort_complex(poles), np.sort_complex(poles.conj())):
             raise ShapeError("actuator_poles must be a self-conjugate set (G must be real)")
     scale = max(1.0, float(np.abs(poles).max()), float(np.abs(target.eigenvalues).max()))
@@ -328,9 +330,9 @@ def design_impedance_controller(
         raise ShapeError("assigned eigenstructure is not self-conjugate: G would be complex")
     G = G.real
     A_cl = plant.A - plant.B @ G
-    P = plant.Jc @ plant.C @ np.linalg.inv(-A_cl) if _invertible(A_cl) else None
-    if P is None:
+    if not _invertible(A_cl):
         raise SingularMatrixError("A - BG is singular: the closed loop has a pole at s = 0")
+    P = np.linalg.solve(-A_cl.T, (plant.Jc @ plant.C).T).T  # Jc C (−A + BG)⁻¹
     PB = P @ plant.B
     require_nonsingular("Jc C (BG - A)^-1 B (eq. 5.37)", PB)
     Gd = np.linalg.solve(PB, np.linalg.inv(target.K) - P @ plant.L)

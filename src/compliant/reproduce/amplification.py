@@ -329,7 +329,8 @@ def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
         "",
         "Human operator m ∈ [0.1, 4.1] kg, c ∈ [0.01, 41] N·s/m, k ∈ [1, 401] N/m; stiff "
         "environment m ∈ [0.1, 1] kg, c ∈ [50, 300] N·s/m, k ∈ [4e4, 2.6e5] N/m (§2.5.2). "
-        "Exact method (docs/robust.md) on the seed's 200 frequencies with refinement.",
+        "Exact method (docs/robust.md) on the seed's 200 frequencies, searched 2 decades below "
+        "and 3 above (extended grid), with refinement.",
         "",
         f"- complementary stable (margin ≥ 1): {stable.mean():.1%} of the "
         f"{stable.size} grid points; nominally unstable: "

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
 from compliant._validation import frequency_grid
-from compliant.errors import ShapeError, UnstableNominalLoopError
+from compliant.errors import ShapeError, SingularMatrixError, UnstableNominalLoopError
 from compliant.robust.exact import disks_may_meet, zero_in_rectangles, zero_witness
 from compliant.twoport.model import TwoPort
 from compliant.uncertainty import PARAMETER_NAMES, UncertainImpedance, lft_matrix
@@ -97,6 +97,16 @@ class RobustStabilityMargin:
         return bool(out) if out.ndim == 0 else out
 
 
+def _grid(omega: ArrayLike | None) -> NDArray:
+    """The analysis grid: positive frequencies, sorted, without repeats."""
+    if omega is None:
+        return DEFAULT_OMEGA
+    w = np.unique(frequency_grid(omega))
+    if w.size == 0 or np.any(w <= 0):
+        raise ShapeError("omega must hold positive frequencies")
+    return w
+
+
 def extended_grid(omega: ArrayLike) -> NDArray:
     """``omega`` with EXTENSION_BELOW decades below and EXTENSION_ABOVE above, at its density.
 
@@ -153,8 +163,10 @@ def nominal_stability(
     springs = np.flatnonzero(k != 0)
     CB = C @ B
     G = np.eye(2) + m[:, None] * CB
-    if np.any(np.abs(np.linalg.det(G)) < 1e-12):
-        raise ShapeError("I + diag(m) C B is singular: the coupled loop is not well posed")
+    if np.any(np.linalg.cond(G) > 1e12):
+        raise SingularMatrixError("I + diag(m) C B is singular: the coupled loop is not well posed")
+    if np.any(np.linalg.cond(A) > 1e14):
+        raise SingularMatrixError("the two-port's A is singular: it has a pole at s = 0")
     Ux = -np.linalg.solve(G, m[:, None] * (C @ A) + c[:, None] * C)
     Uxi = -np.linalg.solve(
         G, np.broadcast_to(np.diag(k)[:, springs], (*G.shape[:-2], 2, springs.size))
@@ -165,11 +177,16 @@ def nominal_stability(
     Acl[..., :N, N:] = B @ Uxi
     Acl[..., N:, :N] = C[..., springs, :]
     poles = np.linalg.eigvals(Acl)
-    Y0 = -C @ np.linalg.solve(A, B)
+    AinvB = np.linalg.solve(A, B)
+    Y0 = -C @ AinvB
     YK = Y0[..., :, springs] * k[springs]
-    # Rank against the scale of the loop (not of YK itself, which may vanish).
-    scale_yk = np.abs(CB).max(axis=(-2, -1)) * max(float(np.abs(k).max()), 1.0) + 1e-300
-    rank = np.linalg.matrix_rank(YK, tol=1e-9 * scale_yk)
+    # Rank against ‖C‖‖A⁻¹B‖‖K‖, the size Y(0)K has without cancellation (YK may vanish).
+    size = (
+        np.linalg.norm(C, axis=(-2, -1))
+        * np.linalg.norm(AinvB, axis=(-2, -1))
+        * float(np.abs(k).max(initial=1.0))
+    )
+    rank = np.linalg.matrix_rank(YK, tol=1e-9 * size)
     structural = nk - rank
     order = np.argsort(np.abs(poles), axis=-1)
     poles = np.take_along_axis(poles, order, axis=-1)
@@ -558,9 +575,7 @@ def robust_stability_margin(
     # μ is evaluated on the grid only; its bracket, critical frequency and destabilizing
     # values then all refer to the grid.
     refine = refine and method == "exact"
-    w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
-    if np.any(w <= 0):
-        raise ShapeError("omega must be positive")
+    w = _grid(omega)
     notes: list[str] = []
     if extend and isinstance(twoport, TwoPort | control.LTI):
         w = extended_grid(w)
@@ -648,17 +663,10 @@ def robust_stability_margin(
     if method == "mu":
         M = lft_matrix(prob.Y, operator, environment, w)
         mu_up = _mu_bounds(M, complexify)
-        _, hi_grid = _kappa_search(prob.Y, w, operator, environment, cap, tol, prune=False)
+        hi_grid = np.where(np.isnan(hi), np.inf, hi)  # unpruned: the μ method never prunes
         mu_low = np.where(np.isfinite(hi_grid), 1.0 / hi_grid, 0.0)
-        exact_refined = upper
-        upper = np.minimum(np.minimum(np.min(hi_grid, axis=-1), kappa0), cap)
         lower = np.minimum(np.minimum(1.0 / np.max(mu_up, axis=-1), kappa0), cap)
         margin = lower
-        if np.any(exact_refined < lower * (1 - tol)):
-            notes.append(
-                "between grid frequencies the exact method finds a smaller margin "
-                "than the μ bounds on the grid (μ is evaluated on the grid only)"
-            )
         per_frequency = 1.0 / np.where(mu_up > 0, mu_up, np.nan)
     unstable = ~stable
     margin = np.where(unstable, 0.0, margin)
@@ -715,7 +723,7 @@ def complementary_stability(
     extend : bool
         Search beyond the grid as :func:`robust_stability_margin` does.
     """
-    w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
+    w = _grid(omega)
     w = extended_grid(w) if extend else w
     prob = _problem(twoport, w, axis)
     stable, _ = nominal_stability(*prob.realization, operator, environment)
@@ -731,5 +739,5 @@ def complementary_stability(
     ).reshape(*batch, w.size)
     kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
     cap = min(operator.mass_limit, environment.mass_limit)
-    out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1) & (kappa0 > 1.0) & (cap > 1.0)
+    out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1) & (kappa0 >= 1.0) & (cap >= 1.0)
     return _scalar(out)

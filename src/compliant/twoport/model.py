@@ -57,7 +57,8 @@ class OuterLoop:
     — plus ``delay_samples`` samples of computation delay. The force sensors have first-order
     low-pass filters of bandwidth ``force_filter_bandwidth``. The frequency response carries the
     delay exactly (aliasing of the sampled loop is neglected: ω ≪ π/T); the state space uses a
-    Padé approximation of order ``pade_order``.
+    Padé approximation of order ``pade_order`` and the continuous regulators, so it (and the
+    nominal stability decided on it) approximates the sampled loop.
 
     Parameters
     ----------
@@ -441,7 +442,7 @@ class TwoPort:
             [
                 [Z, Z, -eye, eye],
                 [Z, Z, Z, eye],
-                [Minv @ K, Z, -Minv @ D1, Minv @ D1],
+                [Minv @ K, Z, -Minv @ (D1 + lin.D2), Minv @ D1],
                 [Binv @ mot_delta, -Binv @ lin.KP, Binv @ mot_dq, Binv @ mot_dth],
             ]
         )

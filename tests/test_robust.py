@@ -13,7 +13,7 @@ from compliant.robust import (
     zero_in_rectangles,
     zero_witness,
 )
-from compliant.twoport import TwoPort
+from compliant.twoport import OuterLoop, TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
 HUMAN = UncertainImpedance.human()
@@ -174,6 +174,23 @@ def test_kuka_margin_map_against_mu_at_sampled_points():
         assert mu.lower <= res.margin[i, j] * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
         single = robust_stability_margin(one, HUMAN, WALL, omega=w, refine=False, extend=False)
         assert single.margin == pytest.approx(res.margin[i, j], rel=1e-5)
+
+
+def test_sampled_outer_loop_decides_nominal_stability_on_pade():
+    robot = kuka_lwr4()
+    q = KUKA_LWR4_POSES["fig_2_13"]
+    loop = OuterLoop(sample_time=1e-3, force_filter_bandwidth=2 * np.pi * 100)
+    reg = Admittance(gain=0.03, time_constant=0.005)  # below the mass cap, so not capped
+    sampled = robust_stability_margin(
+        TwoPort.from_robot(robot, q, regulator_o=reg, outer_loop=loop), HUMAN, WALL
+    )
+    continuous = robust_stability_margin(TwoPort.from_robot(robot, q, regulator_o=reg), HUMAN, WALL)
+    assert sampled.nominal_stability_method == "pade"
+    assert continuous.nominal_stability_method == "poles"
+    assert sampled.nominal_stable and continuous.nominal_stable
+    # The delay and the filters cost phase: here the sampled loop is less robust.
+    assert sampled.capped_by == "" and continuous.capped_by == ""
+    assert sampled.margin < continuous.margin
 
 
 def test_frequency_response_input_needs_a_stability_statement():

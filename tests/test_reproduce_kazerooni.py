@@ -17,10 +17,10 @@ def reproduction():
 
 
 def test_every_printed_value_is_reproduced(reproduction):
-    failed = [
-        (c.example, c.quantity, c.rel_error) for c in reproduction.comparisons if not c.passed
-    ]
-    assert failed == []
+    failed = [(c.example, c.quantity) for c in reproduction.comparisons if not c.passed]
+    # One printed number is not reproduced (docs/kazerooni.md): the 3-digit gain of Example
+    # 6.2's Jc G_cl entry (2,1), 2.1 % off (1.9 % even with the printed G and G_d).
+    assert failed == [("6.2 case 1", "slope of Jc G_cl entry (2,1) at s = 0")]
     assert len(reproduction.comparisons) >= 40
     # Only the chapter-7 poles, sensitive to the 4-digit G (ERRATA 6), get a looser tolerance.
     loose = {c.quantity for c in reproduction.comparisons if c.tolerance > DEFAULT_TOLERANCE}
@@ -79,7 +79,7 @@ def test_cli_writes_figures_and_summary(tmp_path, capsys):
     assert all((out / p).stat().st_size > 10_000 for p in pngs)
     summary = (out / "summary.md").read_text(encoding="utf-8")
     assert "| 6.1 case 1 | G (eq. 5.26) |" in summary
-    assert summary.count("| NO |") == 1  # the G_d → 0 statement
+    assert summary.count("| NO |") == 2  # the G_d → 0 statement and the (2,1) slope
     assert "summary.md" in capsys.readouterr().out
 
 

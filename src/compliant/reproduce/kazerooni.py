@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -352,6 +353,7 @@ def _example_6_2(comparisons: list, statements: list, designs: dict) -> None:
             EXAMPLE_6_2["case 1"].printed["A_manipulator_block"],
         )
     )
+    comparisons.extend(_elemental_zeros(d1, EXAMPLE_6_2["case 1"]))
     w = OMEGA
     s1, s2 = d1.robustness(w), designs["6.2 case 2"].robustness(w)
     hi1, hi2 = _band_min(w, s1, HIGH_BAND), _band_min(w, s2, HIGH_BAND)
@@ -366,6 +368,44 @@ def _example_6_2(comparisons: list, statements: list, designs: dict) -> None:
             f"{LOW_BAND}: case 1 {lo1:.3f}, case 2 {lo2:.3f}",
         )
     )
+
+
+def _elemental_zeros(design: ImpedanceDesign, case: DesignCase) -> list[ValueComparison]:
+    """Zeros of each entry of Jc G_cl(s), without those cancelling closed-loop poles."""
+    out = []
+    cl = design.closed_loop()
+    poles = cl.poles()
+    scale = float(np.abs(poles).max())
+    for i in range(2):
+        for j in range(2):
+            key = f"JcGcl_zeros_{i + 1}{j + 1}"
+            entry = control.ss(cl.A, cl.B[:, [j]], cl.C[[i], :], 0)
+            z = entry.zeros()
+            z = z[[np.min(np.abs(poles - x)) > 1e-6 * scale for x in z]].real
+            printed = case.printed[key]
+            j_match = _match(z, printed)
+            out.append(
+                ValueComparison(
+                    example=case.name,
+                    quantity=f"zeros of Jc G_cl entry ({i + 1},{j + 1})",
+                    printed=printed,
+                    computed=z[j_match],
+                    rel_error=relative_error(z[j_match], printed, floor=0.001),
+                    note="zeros cancelling closed-loop poles removed",
+                )
+            )
+    eps = 1e-6
+    slope = float(np.real(design.compliance_response([eps])[0, 1, 0] / (1j * eps)))
+    out.append(
+        _compare(
+            case.name,
+            "slope of Jc G_cl entry (2,1) at s = 0",
+            [slope],
+            case.printed["JcGcl_slope_21"],
+            note="printed to 3 digits",
+        )
+    )
+    return out
 
 
 def _appendix_b(comparisons: list) -> None:

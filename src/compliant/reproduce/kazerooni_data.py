@@ -248,6 +248,13 @@ EXAMPLE_6_2: dict[str, DesignCase] = {
             ),
             "Gd": np.array([[-49.3760, 0.0689], [56.6071, -0.0359]]),
             "Gt_dc": np.array([1.62501, 0.02]),
+            # Elemental zeros of Jc G_cl(s), printed as factors (s/z + 1) or s; entry (2,1)
+            # is printed as 1.17e-3 s (…): its slope at s = 0.
+            "JcGcl_zeros_11": np.array([-1520.0, -40.4]),
+            "JcGcl_zeros_12": np.array([0.0, -86.7]),
+            "JcGcl_zeros_21": np.array([0.0, -1423.9]),
+            "JcGcl_zeros_22": np.array([-71.55, -44.95]),
+            "JcGcl_slope_21": np.array([1.17e-3]),
         },
     ),
     "case 2": DesignCase(

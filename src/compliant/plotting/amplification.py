@@ -8,21 +8,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant.plotting.frequency import save_figure
 from compliant.twoport import transmitted_impedance_max, transmitted_impedance_min
 
 if TYPE_CHECKING:
     from compliant.reproduce.amplification import AmplificationStudy
 
 _ENTRIES = (("Y_oo", 0, 0), ("Y_oe", 0, 1), ("Y_eo", 1, 0), ("Y_ee", 1, 1))
-
-
-def _save(fig: object, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def _pose(study: AmplificationStudy, trajectory: NDArray, path: Path) -> Path:
@@ -54,7 +46,7 @@ def _pose(study: AmplificationStudy, trajectory: NDArray, path: Path) -> Path:
     ax.set_zlim(0, 2 * lim)
     ax.set_title("KUKA LWR 4+ in pose fig_2_13")
     ax.legend(fontsize=7, loc="upper left")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _entries(study: AmplificationStudy, path: Path) -> Path:
@@ -74,7 +66,7 @@ def _entries(study: AmplificationStudy, path: Path) -> Path:
     axes[0].set_ylabel("magnitude (m/(N·s))")
     axes[0].legend(fontsize=8)
     fig.suptitle("Per-axis two-port entries, admittance β_o/c_v = 0.017, m_v/c_v = 0.005 s")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _z_width(study: AmplificationStudy, path: Path) -> Path:
@@ -97,7 +89,7 @@ def _z_width(study: AmplificationStudy, path: Path) -> Path:
     ax.set_title("Transmitted impedance range (eqs. 2.19–2.20)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _cost_map(
@@ -123,7 +115,7 @@ def _cost_map(
     ax.set_title(title)
     ax.legend(fontsize=8)
     fig.colorbar(mesh, ax=ax)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _margin_map(
@@ -152,7 +144,7 @@ def _margin_map(
     ax.set_ylabel("m_v/c_v (s)")
     ax.set_title("Robust stability margin, z (Fig. 2.7 analogue; white: < 1)")
     fig.colorbar(mesh, ax=ax, label="margin (–)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _mu_curve(study: AmplificationStudy, path: Path) -> Path:
@@ -171,7 +163,7 @@ def _mu_curve(study: AmplificationStudy, path: Path) -> Path:
     ax.set_title("Per-frequency μ bounds and the exact curve, z axis")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def amplification_figures(

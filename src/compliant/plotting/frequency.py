@@ -8,7 +8,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Lay out ``fig``, write it to ``path`` as a 120-dpi image, close it, return ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def _axes(ax: Axes | None) -> Axes:

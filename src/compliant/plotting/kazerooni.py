@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from compliant.design.ltr import design_ltr_observer
-from compliant.plotting.frequency import plot_matrix_magnitude, plot_singular_values
+from compliant.plotting.frequency import plot_matrix_magnitude, plot_singular_values, save_figure
 from compliant.reproduce.kazerooni_data import CHAPTER_7
 
 if TYPE_CHECKING:
@@ -19,15 +19,6 @@ if TYPE_CHECKING:
 
 #: Compliance units of the seed's examples.
 COMPLIANCE = "ft/lbf"
-
-
-def _save(fig: object, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return path
 
 
 def _targets(
@@ -43,7 +34,7 @@ def _targets(
         ax.set_title(t)
         ax.legend(fontsize=8)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _closed_loop_and_robustness(
@@ -65,7 +56,7 @@ def _closed_loop_and_robustness(
     b.set_title("b: σ of G_o(jω) = I + [G(jωI − A)⁻¹B]⁻¹")
     b.legend(fontsize=8)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _figure_6_3(rep: KazerooniReproduction, w: NDArray, e: NDArray, path: Path) -> Path:
@@ -81,7 +72,7 @@ def _figure_6_3(rep: KazerooniReproduction, w: NDArray, e: NDArray, path: Path) 
     ax.loglog(w, e, color="k", linestyle=":", label="e(ω)")
     ax.set_title("Fig. 6-3: σ_max, σ_min of G_o(jω), Example 6.1 case 1")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _figure_7_6(w: NDArray, path: Path) -> Path:
@@ -104,7 +95,7 @@ def _figure_7_6(w: NDArray, path: Path) -> Path:
     ax.set_title("Fig. 7-6: σ_max (solid), σ_min (dashed) of K(jω)G_p(jω)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def kazerooni_figures(

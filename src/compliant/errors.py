@@ -13,6 +13,7 @@ __all__ = [
     "DefectiveImpedanceError",
     "DependentEigenvectorsError",
     "FrameNotFoundError",
+    "GridLimitedWarning",
     "ImproperRegulatorError",
     "NonFiniteError",
     "ParameterError",
@@ -24,6 +25,7 @@ __all__ = [
     "UncontrollableError",
     "UnobservableError",
     "UnstableNominalLoopError",
+    "UnsupportedModelError",
 ]
 
 
@@ -93,3 +95,14 @@ class ImproperRegulatorError(CompliantError):
 
 class UnstableNominalLoopError(CompliantError):
     """The nominal coupled loop is unstable, so no robust-stability margin exists."""
+
+
+class UnsupportedModelError(CompliantError):
+    """A model is of a kind an analysis cannot decide on (e.g. a pure delay where a rational
+    model is needed for a certified frequency search)."""
+
+
+class GridLimitedWarning(UserWarning):
+    """A verdict holds only on the frequencies sampled: the input could not be searched
+    between or beyond them (a pure frequency response, or a model the certified search
+    cannot bound)."""

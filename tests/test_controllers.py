@@ -16,7 +16,7 @@ T = 1e-3
 
 SCALAR_REGULATORS = [
     (Admittance(gain=0.0115, time_constant=0.05), control.tf([0.0115], [0.05, 1.0])),
-    (Admittance(gain=-2.0, time_constant=0.0), control.tf([-2.0], [1.0])),
+    (Admittance(gain=2.0, time_constant=0.0), control.tf([2.0], [1.0])),
     (PI(kp=0.01, ki=0.3), control.tf([0.01, 0.3], [1.0, 0.0])),
     (PI(kp=0.0, ki=0.3), control.tf([0.3], [1.0, 0.0])),
     (LeadLag(gain=0.02, zero=2.0, pole=20.0), control.tf([0.02, 0.04], [1.0, 20.0])),
@@ -165,7 +165,7 @@ def test_removable_singularities_at_zero_frequency():
     assert PI(kp=2.0, ki=0.0).dc_gain() == 2.0
     assert LeadLag(gain=3.0, zero=0.0, pole=0.0).dc_gain() == 3.0
     assert LeadLag(gain=3.0, zero=0.0, pole=1.0).dc_gain() == 0.0
-    assert LeadLag(gain=-3.0, zero=1.0, pole=0.0).dc_gain() == -np.inf
+    assert LeadLag(gain=3.0, zero=1.0, pole=0.0).dc_gain() == np.inf
     np.testing.assert_allclose(PI(kp=2.0, ki=0.0).frequency_response([0.0, 1.0]), [2.0, 2.0])
 
 
@@ -192,10 +192,10 @@ def test_rational_regulator_is_a_thin_subclass():
 
 @settings(max_examples=50, deadline=None)
 @given(
-    gain=st.floats(-10, 10),
+    gain=st.floats(0, 10),
     zero=st.floats(0, 100),
     pole=st.floats(0.01, 100),
-    factor=st.floats(-5, 5),
+    factor=st.floats(0, 5),
 )
 def test_leadlag_scaling_is_linear(gain, zero, pole, factor):
     reg = LeadLag(gain=gain, zero=zero, pole=pole)

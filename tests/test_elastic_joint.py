@@ -4,7 +4,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from compliant.errors import ConfigurationError, FrameNotFoundError, ParameterError
+from compliant.errors import (
+    ConfigurationError,
+    FrameNotFoundError,
+    ParameterError,
+    URDFNotFoundError,
+)
 from compliant.robots import InteractionFrames
 from tests.arm4 import four_dof_robot, four_dof_urdf
 
@@ -65,7 +70,7 @@ def test_from_urdf_file(tmp_path, arm4_q):
         frames=robot.frames,
     )
     np.testing.assert_allclose(from_file.mass_matrix(arm4_q), robot.mass_matrix(arm4_q))
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(URDFNotFoundError, match=r"missing\.urdf"):
         type(robot).from_urdf(
             tmp_path / "missing.urdf",
             stiffness=1.0,

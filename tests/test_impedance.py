@@ -5,7 +5,14 @@ import numpy as np
 import pytest
 
 from compliant import TargetImpedance
-from compliant.errors import NonFiniteError, ShapeError, SingularMatrixError
+from compliant.errors import (
+    NonFiniteError,
+    NotPositiveDefiniteError,
+    ParameterError,
+    ShapeError,
+    SingularMatrixError,
+    UnstableTargetError,
+)
 from compliant.impedance import modal_matrix
 from compliant.reproduce.kazerooni_data import APPENDIX_B, EXAMPLE_6_1
 
@@ -38,7 +45,7 @@ def test_eigenvalues_and_latent_vectors_solve_the_matrix_polynomial():
         assert np.isclose(np.linalg.norm(q), 1.0)
     Z = t.eigenvectors
     np.testing.assert_allclose(t.A_t @ Z, Z * t.eigenvalues, atol=1e-9)  # eq. 3.1
-    # Printed case-1 eigenvalues (ERRATA 1: 0.5 %).
+    # Printed case-1 eigenvalues (inputs printed to 4–5 digits: 0.5 %).
     np.testing.assert_allclose(
         np.sort(TargetImpedance(J=CASE1.J, C=CASE1.C, K=CASE1.K).eigenvalues),
         np.sort(CASE1.printed["Lambda"]),
@@ -49,9 +56,14 @@ def test_eigenvalues_and_latent_vectors_solve_the_matrix_polynomial():
 def test_joint_space_eigenvectors_are_case_1_V():
     t = TargetImpedance(J=CASE1.J, C=CASE1.C, K=CASE1.K)
     V = t.joint_space_eigenvectors(CASE1.Jc)
-    # Diagonal target: q_i are unit vectors, so V matches the print without rescaling.
+    # Diagonal target: q_i are unit vectors, so V matches the print up to the sign of each
+    # column (eq. 3.5 defines q_i up to a factor): align that sign per column, then compare
+    # signed values.
     order = [int(np.argmin(abs(t.eigenvalues - p))) for p in CASE1.printed["Lambda"]]
-    np.testing.assert_allclose(np.abs(V[:, order]), np.abs(CASE1.printed["V"]), rtol=5e-3)
+    printed = CASE1.printed["V"]
+    V = V[:, order].real
+    V = V * np.sign(np.sum(V * printed, axis=0))
+    np.testing.assert_allclose(V, printed, rtol=5e-3)
 
 
 @pytest.mark.parametrize(
@@ -74,8 +86,8 @@ def test_stability_and_theorem_1():
     t2 = TargetImpedance(J=CASE2.J, C=CASE2.C, K=CASE2.K)
     # Case 2: C is not symmetric, yet the target is stable (Theorem 1 is only sufficient).
     assert t2.is_stable() and not t2.satisfies_theorem_1()
-    unstable = TargetImpedance(J=np.eye(1), C=-np.eye(1), K=np.eye(1))
-    assert not unstable.is_stable()
+    with pytest.raises(UnstableTargetError, match="C and K"):
+        TargetImpedance(J=np.eye(1), C=-np.eye(1), K=np.eye(1))
 
 
 def test_operating_range_solves_inequality_2_3():
@@ -89,7 +101,7 @@ def test_operating_range_solves_inequality_2_3():
         assert np.isclose(lhs, beta * abs(t.K[i, i]), rtol=1e-12)
     assert t.operating_frequency(beta) == pytest.approx(np.nanmin(np.diag(w0)))
     assert t.operating_frequency(0.9) > t.operating_frequency(0.5)
-    with pytest.raises(ShapeError):
+    with pytest.raises(ParameterError, match="beta"):
         t.operating_range(1.5)
 
 
@@ -97,7 +109,9 @@ def test_appendix_b_damping_matrix():
     ex = APPENDIX_B
     R, omega2 = modal_matrix(ex.J, ex.K)
     np.testing.assert_allclose(R.T @ ex.J @ R, np.eye(2), atol=1e-12)  # B.19
-    np.testing.assert_allclose(np.abs(R), np.abs(ex.printed["R"]), rtol=5e-3)
+    # The columns of R are defined up to sign (B.19): align the sign per column, compare signed.
+    R = R * np.sign(np.sum(R * ex.printed["R"], axis=0))
+    np.testing.assert_allclose(R, ex.printed["R"], rtol=5e-3)
     np.testing.assert_allclose(omega2, np.diag(ex.printed["RtKR"]), rtol=5e-3)
     t = TargetImpedance.from_damping_ratio(J=ex.J, K=ex.K, zeta=1.2)
     np.testing.assert_allclose(t.C, ex.printed["C"], rtol=5e-3)
@@ -118,9 +132,9 @@ def test_from_damping_ratio_per_mode():
     assert np.isclose(t.C[0, 0] / (2 * 1.0 * 2.0), 2.0)
     with pytest.raises(ShapeError):
         TargetImpedance.from_damping_ratio(J=np.eye(2), K=np.eye(2), zeta=[1.0, 1.0, 1.0])
-    with pytest.raises(ShapeError):
+    with pytest.raises(ParameterError, match="zeta"):
         TargetImpedance.from_damping_ratio(J=np.eye(2), K=np.eye(2), zeta=-1.0)
-    with pytest.raises(ShapeError):
+    with pytest.raises(NotPositiveDefiniteError, match="K must be positive definite"):
         TargetImpedance.from_damping_ratio(J=np.eye(2), K=-np.eye(2), zeta=1.0)
 
 

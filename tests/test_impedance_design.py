@@ -70,7 +70,7 @@ def test_gd_equals_c5_for_fast_actuators():
     G1 = d.G[:, :2]
     Gd = np.linalg.solve(Ts, GR + Ts @ G1) @ np.linalg.inv(CASE1.Jc) @ np.linalg.inv(
         CASE1.K
-    ) - np.linalg.solve(Ts, CASE1.Jc.T)  # eq. C.5 (ERRATA 3) with Ts⁻¹ on Jcᵀ
+    ) - np.linalg.solve(Ts, CASE1.Jc.T)  # eq. C.5, from the DC condition 5.37, with Ts⁻¹ on Jcᵀ
     np.testing.assert_allclose(d.Gd, Gd, rtol=1e-9, atol=1e-9)
 
 
@@ -189,11 +189,11 @@ def test_pole_specification_errors():
     plant = ManipulatorModel(M=CASE1.M, Jc=CASE1.Jc, actuator_bandwidths=[8.0, 10.0])
     fast = ManipulatorModel(M=CASE1.M, Jc=CASE1.Jc)
     target = TargetImpedance(J=CASE1.J, C=CASE1.C, K=CASE1.K)
-    with pytest.raises(ShapeError, match="exactly one"):
+    with pytest.raises(ParameterError, match="exactly one"):
         design_impedance_controller(plant, target)
-    with pytest.raises(ShapeError, match="only to plants with actuator"):
+    with pytest.raises(ParameterError, match="only to plants with actuator"):
         design_impedance_controller(fast, target, alpha=5.0)
-    with pytest.raises(ShapeError, match="self-conjugate"):
+    with pytest.raises(ParameterError, match="self-conjugate"):
         design_impedance_controller(plant, target, actuator_poles=[-40 + 1j, -40 + 2j])
     with pytest.raises(ShapeError, match="dimension"):
         design_impedance_controller(ManipulatorModel(M=np.eye(3), Jc=np.eye(3)), target)

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from compliant.controllers import Admittance
-from compliant.errors import NonFiniteError, ParameterError, ShapeError
+from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
 from compliant.twoport.indices import (
     DEFAULT_OMEGA,
     amplification_cost,
@@ -303,7 +303,7 @@ def test_normalization_errors():
         normalize_costs(np.ones(3), np.zeros(3, bool))
     with pytest.raises(NonFiniteError):
         normalize_costs(np.array([1.0, np.nan]))
-    with pytest.raises(ShapeError):
+    with pytest.raises(InputTypeError, match="boolean"):
         normalize_costs(np.ones(3), np.ones(3))  # not a boolean mask
     with pytest.raises(ShapeError):
         normalize_costs([np.ones(3), np.ones(2)], [np.ones(3, bool)])
@@ -329,7 +329,7 @@ def test_two_port_shape_and_finiteness():
         transmitted_impedance(_rigid_mass(1.0), np.full(200, np.nan))
     with pytest.raises(ShapeError):
         amplification_cost(_random_two_port((3, 200), seed=0), np.ones(4))
-    with pytest.raises(ShapeError):
+    with pytest.raises(ParameterError, match="omega must be non-negative"):
         impedance_response(1.0, 1.0, 1.0, [-1.0, 1.0])
     with pytest.raises(ShapeError):
         itae(np.linspace(0, 1, 10), np.ones(11), 1.0)

@@ -5,15 +5,26 @@ import pinocchio as pin
 import pytest
 import scipy.signal as ss
 
-from compliant.errors import ConfigurationError, FrameNotFoundError, ParameterError
+from compliant.errors import (
+    CompliantError,
+    ConfigurationError,
+    FrameNotFoundError,
+    ParameterError,
+    UnknownPoseError,
+)
 from compliant.robots import (
     KUKA_LWR4_POSES,
     ElasticJointRobot,
     InteractionFrames,
     JointControllerGains,
+    design_kuka_lwr4_gains,
+    find_kuka_lwr4_stiff_pose,
     kuka_lwr4,
     kuka_lwr4_trajectory,
     kuka_lwr4_urdf,
+    solve_ik,
+    solve_kuka_lwr4_trajectory,
+    straight_line,
 )
 from compliant.robots.kuka_lwr4 import load_kuka_lwr4_data
 
@@ -212,6 +223,80 @@ def test_stiff_pose_z_compliance(robot):
     np.testing.assert_allclose(C[2, 2], 0.2, rtol=0.05)  # seed 000, section 2.6.2
     C_traj = [robot.cartesian_compliance(q)[2, 2] for q in kuka_lwr4_trajectory()]
     assert np.all(np.diff(C_traj) > 0)  # moving out along x softens z
+
+
+def test_unknown_pose_names_the_known_ones():
+    with pytest.raises(UnknownPoseError, match=r"'stif'.*\['fig_2_13', 'home', 'stiff'\]"):
+        KUKA_LWR4_POSES["stif"]
+    with pytest.raises(KeyError):  # still a KeyError for mapping code
+        KUKA_LWR4_POSES["Home"]
+    assert issubclass(UnknownPoseError, CompliantError)
+    assert sorted(KUKA_LWR4_POSES) == ["fig_2_13", "home", "stiff"]
+    assert len(KUKA_LWR4_POSES) == 3 and "home" in KUKA_LWR4_POSES
+    assert "nowhere" not in KUKA_LWR4_POSES and KUKA_LWR4_POSES.get("nowhere") is None
+    np.testing.assert_array_equal(dict(KUKA_LWR4_POSES)["home"], KUKA_LWR4_POSES["home"])
+    with pytest.raises(TypeError):
+        KUKA_LWR4_POSES["home"] = np.zeros(7)  # read-only mapping
+
+
+# ----------------------------------------------------------------------------- regeneration
+
+
+def test_trajectory_is_regenerated_by_wrist_center_inverse_kinematics():
+    """Fig. 2.13: the stored 20 configurations come out of the library's IK (§2.3, §2.6.1)."""
+    traj = DATA["fig_2_13_trajectory"]
+    x = traj["ee_position_x"]
+    line = straight_line([x[0], 0.0, 0.2], [x[-1], 0.0, 0.2], 20)
+    np.testing.assert_allclose(line[:, 0], x, rtol=0, atol=1e-15)
+    path = solve_kuka_lwr4_trajectory()
+    np.testing.assert_allclose(path.positions, line)
+    assert path.start_index == 9  # the point next to fig_2_13 (x = 0.60 m lies between 9 and 10)
+    np.testing.assert_allclose(path.q, kuka_lwr4_trajectory(), rtol=0, atol=1e-10)
+    assert path.position_error.max() <= 1e-12 and path.orientation_error.max() <= 1e-12
+
+
+def test_fig_2_13_pose_is_regenerated_from_home(robot):
+    R = np.array(DATA["fig_2_13_trajectory"]["ee_rotation"])
+    sol = solve_ik(robot, [0.60, 0.0, 0.20], KUKA_LWR4_POSES["home"], rotation=R)
+    np.testing.assert_allclose(sol.q, KUKA_LWR4_POSES["fig_2_13"], rtol=0, atol=1e-10)
+
+
+def test_stiff_pose_is_regenerated_by_the_compliance_search(robot):
+    """§2.6.2: C_zz = 0.2 m/N (eq. 2.36, K_θ = I), tool down at y = 0, z = 0.2 m."""
+    res = find_kuka_lwr4_stiff_pose()
+    # the optimum is flat to first order along its one-dimensional constraint set
+    np.testing.assert_allclose(res.q, KUKA_LWR4_POSES["stiff"], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(robot.cartesian_compliance(res.q)[2, 2], 0.2, rtol=1e-9)
+    np.testing.assert_allclose(res.position[0], 0.457, atol=5e-4)  # documented x
+    np.testing.assert_allclose(res.position[1:], [0.0, 0.2], atol=1e-10)
+    np.testing.assert_allclose(np.degrees(res.limit_margin), 10.7, atol=0.05)
+    assert res.orientation_error < 1e-10
+
+
+def test_gains_are_regenerated_by_the_pole_placement_rule():
+    """The stored gains are the documented rule's output to six significant digits."""
+    design = design_kuka_lwr4_gains()
+    ctrl = DATA["joint_controller"]
+    for name in ("KP", "KD", "KT", "KS"):
+        # half a unit in the sixth significant digit
+        np.testing.assert_allclose(
+            getattr(design.gains, name), ctrl[name]["value"], rtol=5e-6, atol=0, err_msg=name
+        )
+    np.testing.assert_array_equal(design.active_damping, ctrl["design"]["active_damping"])
+    stored = np.array(ctrl["closed_loop_poles_at_fig_2_13"]["value"])  # (7, 2 pairs, re/im)
+    upper = design.closed_loop_poles[:, [1, 3]]  # one pole of each pair, slow pair first
+    np.testing.assert_allclose(upper.real, stored[..., 0], rtol=1e-5)
+    np.testing.assert_allclose(upper.imag, stored[..., 1], rtol=1e-5)
+    np.testing.assert_allclose(
+        design.mode_frequency_hz,
+        DATA["elastic_joint"]["stiffness"]["two_mass_resonance_hz_at_fig_2_13"],
+        atol=0.005,
+    )
+    np.testing.assert_allclose(
+        design.link_inertia,
+        DATA["elastic_joint"]["stiffness"]["reference_link_inertia_M_ii_at_fig_2_13"],
+        rtol=5e-6,
+    )
 
 
 # ----------------------------------------------------------------------------- joint model

@@ -20,6 +20,7 @@ from compliant.design.ltr import (
 from compliant.errors import (
     DependentEigenvectorsError,
     NonFiniteError,
+    ParameterError,
     PoleCollisionError,
     RecoveryNotGuaranteedWarning,
     ShapeError,
@@ -150,7 +151,8 @@ def test_chapter_7_observer(observer):
     assert_allclose(observer.left_eigenvectors[:2], EX.printed["v_finite"], atol=1e-12)
     # The printed v3, v4 have 4 decimals.
     assert_allclose(observer.left_eigenvectors[2:], EX.printed["v_infinite"], atol=5e-4)
-    # H is exact (ERRATA 6: printed H[3, 1] = 0.9 is 9).
+    # H is exact (the printed H[3, 1] = 0.9 is a misprint for 9: with 0.9, -36 is not an
+    # eigenvalue of A - HC).
     assert_allclose(H, EX.printed["H"], rtol=1e-9, atol=1e-12)
     assert max_rel_mismatch(np.linalg.eigvals(A - H @ C), observer.observer_poles) < 1e-9
     V, W, mu = observer.left_eigenvectors, observer.input_directions, observer.observer_poles
@@ -175,11 +177,15 @@ def test_chapter_7_state_feedback_loop():
 def test_table_7_1(poles, row):
     zeros, eigenvalues = row
     obs = design_ltr_observer(EX.A, EX.B, EX.C, EX.G, poles)
-    # ERRATA 6: the printed G is rounded to 4 digits; the zeros of K(s) reproduce to
-    # ~0.3 % and its eigenvalues, more sensitive to G, to ~1 %.
+    # The zeros of K(s) reproduce to ~0.3 %. Its eigenvalues to ~1 %: the table was computed
+    # with another velocity feedback B_v G_v than the printed one (docs/kazerooni.md).
     poles_k = obs.compensator_poles()
     assert max_rel_mismatch(obs.compensator_zeros(), zeros) < 5e-3
-    assert max_rel_mismatch(poles_k, eigenvalues) < 2e-2
+    assert max_rel_mismatch(poles_k, eigenvalues) < 1e-2
+    # H_p C_v = I makes A - BG - HC block lower triangular: the two fast eigenvalues are
+    # exactly those of diag(μ₃, μ₄) - B_v G_v.
+    fast = np.linalg.eigvals(np.diag(poles) - EX.B[2:] @ EX.G[:, 2:])
+    assert max_rel_mismatch(poles_k[np.abs(poles_k) > 2], fast) < 1e-12
     # Corollary 2: two eigenvalues of K(s) cancel the plant zeros; with v_i = z_i and
     # z_i B = 0 they are eigenvalues of A - BG - HC exactly, not only in the limit.
     assert max_rel_mismatch(poles_k[np.abs(poles_k) < 2], EX.printed["zeros"]) < 1e-8
@@ -304,12 +310,12 @@ def test_wrong_number_of_poles_raises():
 
 
 def test_poles_not_self_conjugate_raise():
-    with pytest.raises(ShapeError, match="self-conjugate"):
+    with pytest.raises(ParameterError, match="self-conjugate"):
         design_ltr_observer(EX.A, EX.B, EX.C, EX.G, [-30.0 + 1j, -36.0])
 
 
 def test_non_conjugate_input_directions_raise():
-    with pytest.raises(ShapeError, match="not real"):
+    with pytest.raises(ParameterError, match="not real"):
         design_ltr_observer(EX.A, EX.B, EX.C, EX.G, [-30 + 5j, -30 - 5j], np.eye(2))
 
 
@@ -333,8 +339,14 @@ def test_defective_multiple_zero_raises():
 
 
 def test_pole_at_an_eigenvalue_of_a_raises():
-    with pytest.raises(PoleCollisionError):
+    # A pole at 0 (the double integrator's eigenvalue) is refused as unstable first.
+    with pytest.raises(ParameterError):
         design_ltr_observer(EX.A, EX.B, EX.C, EX.G, [0.0, -36.0])
+    # A stable eigenvalue of A cannot be placed through eq. 7.41 (μI - A singular).
+    A = EX.A.copy()
+    A[2, 2] = -5.0
+    with pytest.raises(PoleCollisionError):
+        design_ltr_observer(A, EX.B, EX.C, EX.G, [-5.0, -36.0])
 
 
 def test_degenerate_plant_raises():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from compliant import ManipulatorModel
-from compliant.errors import NonFiniteError, ShapeError, SingularMatrixError
+from compliant.errors import NonFiniteError, ParameterError, ShapeError, SingularMatrixError
 from compliant.reproduce.kazerooni_data import EXAMPLE_6_1, EXAMPLE_6_2
 
 CASE1 = EXAMPLE_6_1["case 1"]
@@ -76,9 +76,13 @@ def test_mismatched_jacobian_is_rejected():
         ManipulatorModel(M=np.eye(2), Jc=np.eye(3))
 
 
-@pytest.mark.parametrize("bw", [[8.0], [8.0, -1.0]], ids=["wrong-length", "negative"])
-def test_bad_actuator_bandwidths_are_rejected(bw):
-    with pytest.raises(ShapeError, match="actuator_bandwidths"):
+@pytest.mark.parametrize(
+    ("bw", "error"),
+    [([8.0], ShapeError), ([8.0, -1.0], ParameterError)],
+    ids=["wrong-length", "negative"],
+)
+def test_bad_actuator_bandwidths_are_rejected(bw, error):
+    with pytest.raises(error, match="actuator_bandwidths"):
         ManipulatorModel(M=np.eye(2), Jc=np.eye(2), actuator_bandwidths=bw)
 
 

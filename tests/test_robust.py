@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from compliant.controllers import Admittance
-from compliant.errors import ParameterError, ShapeError, UnstableNominalLoopError
+from compliant.errors import ParameterError, UnstableNominalLoopError
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
 from compliant.robust import (
     nominal_stability,
@@ -121,7 +121,7 @@ def test_exact_margin_lies_within_the_mu_bounds(seed):
             break
     else:
         pytest.fail("no nominally stable random two-port found")
-    exact = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
+    exact = robust_stability_margin(Y, op, env, omega=w, search="grid", extend=False)
     mu = robust_stability_margin(Y, op, env, omega=w, method="mu", extend=False)
     k = exact.per_frequency
     finite = np.isfinite(k)
@@ -138,7 +138,7 @@ def test_collocated_two_port_brackets_too():
     w = np.logspace(-1, 3, 16)
     op = UncertainImpedance(m=(0.5, 1.5), c=(2.0, 8.0), k=(50.0, 150.0))
     env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
-    exact = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
+    exact = robust_stability_margin(Y, op, env, omega=w, search="grid", extend=False)
     mu = robust_stability_margin(Y, op, env, omega=w, method="mu", extend=False)
     assert mu.lower <= exact.margin * (1 + 1e-5)
     assert np.all(
@@ -151,7 +151,7 @@ def test_passive_robot_with_passive_boxes_is_complementary_stable():
     robot = kuka_lwr4()
     q = KUKA_LWR4_POSES["fig_2_13"]
     off = TwoPort.from_robot(robot, q, regulator_o=Admittance(gain=0.0, time_constant=0.01))
-    res = robust_stability_margin(off, HUMAN, WALL)
+    res = robust_stability_margin(off, HUMAN, WALL, axis="z")
     assert res.nominal_stable and res.margin >= 1.0 and res.complementary_stable
 
 
@@ -163,16 +163,18 @@ def test_kuka_margin_map_against_mu_at_sampled_points():
     grid = Admittance(gain=gains[:, None], time_constant=taus[None, :])
     tp = TwoPort.from_robot(robot, q, regulator_o=grid)
     w = np.logspace(-2, 2, 40)
-    res = robust_stability_margin(tp, HUMAN, WALL, omega=w, refine=False, extend=False)
+    res = robust_stability_margin(tp, HUMAN, WALL, omega=w, search="grid", extend=False, axis="z")
     assert np.shape(res.margin) == (3, 2)
     assert res.complementary_stable[0, 0] and not res.complementary_stable[2, 0]
     sampled = [(i, j) for i in range(3) for j in range(2) if res.nominal_stable[i, j]]
     assert len(sampled) >= 2
     for i, j in sampled[-2:]:
         one = TwoPort.from_robot(robot, q, regulator_o=grid.at((i, j)))
-        mu = robust_stability_margin(one, HUMAN, WALL, omega=w, method="mu", extend=False)
+        mu = robust_stability_margin(one, HUMAN, WALL, omega=w, method="mu", extend=False, axis="z")
         assert mu.lower <= res.margin[i, j] * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
-        single = robust_stability_margin(one, HUMAN, WALL, omega=w, refine=False, extend=False)
+        single = robust_stability_margin(
+            one, HUMAN, WALL, omega=w, search="grid", extend=False, axis="z"
+        )
         assert single.margin == pytest.approx(res.margin[i, j], rel=1e-5)
 
 
@@ -182,9 +184,11 @@ def test_sampled_outer_loop_decides_nominal_stability_on_pade():
     loop = OuterLoop(sample_time=1e-3, force_filter_bandwidth=2 * np.pi * 100)
     reg = Admittance(gain=0.03, time_constant=0.005)  # below the mass cap, so not capped
     sampled = robust_stability_margin(
-        TwoPort.from_robot(robot, q, regulator_o=reg, outer_loop=loop), HUMAN, WALL
+        TwoPort.from_robot(robot, q, regulator_o=reg, outer_loop=loop), HUMAN, WALL, axis="z"
     )
-    continuous = robust_stability_margin(TwoPort.from_robot(robot, q, regulator_o=reg), HUMAN, WALL)
+    continuous = robust_stability_margin(
+        TwoPort.from_robot(robot, q, regulator_o=reg), HUMAN, WALL, axis="z"
+    )
     assert sampled.nominal_stability_method == "pade"
     assert continuous.nominal_stability_method == "poles"
     assert sampled.nominal_stable and continuous.nominal_stable
@@ -199,10 +203,10 @@ def test_frequency_response_input_needs_a_stability_statement():
     Yw = np.moveaxis(control.ss(Y).frequency_response(w).complex, -1, 0)
     op = UncertainImpedance(m=(0.5, 1.5), c=(2.0, 8.0), k=(50.0, 150.0))
     env = UncertainImpedance(m=(0.2, 0.8), c=(1.0, 3.0), k=(100.0, 3000.0))
-    with pytest.raises(ShapeError, match="nominal_stable"):
+    with pytest.raises(ParameterError, match="nominal_stable"):
         robust_stability_margin(Yw, op, env, omega=w)
     res = robust_stability_margin(Yw, op, env, omega=w, nominal_stable=True, extend=False)
-    model = robust_stability_margin(Y, op, env, omega=w, refine=False, extend=False)
+    model = robust_stability_margin(Y, op, env, omega=w, search="grid", extend=False)
     assert res.margin == pytest.approx(model.margin, rel=1e-6)
     assert res.nominal_stability_method == "stated" and res.notes
 

@@ -161,9 +161,9 @@ def test_bad_inputs(kuka, q0):
     with pytest.raises(ShapeError, match="parameter grid"):
         TwoPort.from_robot(kuka, q0, regulator_o=grid).state_space()
     tp = TwoPort.from_robot(kuka, q0, regulator_o=REG)
-    with pytest.raises(ShapeError, match="axis"):
+    with pytest.raises(ParameterError, match="axis"):
         tp.axis_response(W, "w")
-    with pytest.raises(ShapeError, match="positive"):
+    with pytest.raises(ParameterError, match="positive"):
         tp.basis([0.0, 1.0])
     with pytest.raises(ParameterError):
         OuterLoop(sample_time=-1.0)

@@ -1,14 +1,24 @@
-"""Input validation shared by the models: shapes, finiteness, invertibility."""
+"""Input validation shared by the models: shapes, finiteness, invertibility, definiteness."""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from compliant.errors import NonFiniteError, ShapeError, SingularMatrixError
+from compliant.errors import (
+    InputTypeError,
+    NonFiniteError,
+    NotPositiveDefiniteError,
+    ParameterError,
+    ShapeError,
+    SingularMatrixError,
+)
 
 #: Reciprocal condition number below which a matrix is treated as singular.
 RCOND_SINGULAR = 1e-12
+
+#: Relative asymmetry ‖A − Aᵀ‖₂ / ‖A‖₂ above which a matrix is not symmetric.
+SYMMETRY_RTOL = 1e-9
 
 
 def real_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = None) -> NDArray:
@@ -25,18 +35,22 @@ def real_matrix(name: str, value: ArrayLike, shape: tuple[int, int] | None = Non
 
     Raises
     ------
+    InputTypeError
+        If the array is complex or not numeric.
     ShapeError
-        If the array is not 2-D, has the wrong shape or is complex.
+        If the array is not 2-D or has the wrong shape.
     NonFiniteError
         If an entry is NaN or infinite.
     """
     arr = np.asarray(value)
     if np.iscomplexobj(arr):
-        raise ShapeError(f"{name} must be real, got a complex array")
+        raise InputTypeError(f"{name} must be a real matrix, got a complex array {value!r}")
     try:
         arr = arr.astype(float)
     except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric array: {exc}") from None
+        raise InputTypeError(
+            f"{name} must be a real numeric matrix, got {type(value).__name__} {value!r} ({exc})"
+        ) from None
     if arr.ndim == 0 and shape == (1, 1):
         arr = arr.reshape(1, 1)
     if arr.ndim != 2:
@@ -80,21 +94,118 @@ def require_nonsingular(name: str, matrix: NDArray) -> None:
         )
 
 
-def frequency_grid(omega: ArrayLike) -> NDArray:
-    """Return ``omega`` as a finite, non-negative 1-D float array (rad/s).
+def require_symmetric_positive_definite(
+    name: str, matrix: NDArray, rtol: float = SYMMETRY_RTOL
+) -> None:
+    """Raise :class:`NotPositiveDefiniteError` unless ``matrix`` is symmetric positive definite.
+
+    Symmetric means ‖A − Aᵀ‖₂ ≤ ``rtol`` · ‖A‖₂ (unit-free); positive definite means the
+    Cholesky factorization of the symmetric part ½(A + Aᵀ) exists, i.e. every eigenvalue is
+    > 0. An inertia matrix must pass both: ½ Θ̇ᵀ M Θ̇ is the kinetic energy.
+
+    Parameters
+    ----------
+    name : str
+        Name used in error messages.
+    matrix : ndarray, shape (n, n)
+        A finite square matrix.
+    rtol : float
+        Relative symmetry tolerance, :data:`SYMMETRY_RTOL` by default.
 
     Raises
     ------
+    NotPositiveDefiniteError
+        If the matrix is not symmetric within ``rtol`` or not positive definite.
+    """
+    scale = float(np.linalg.norm(matrix, 2))
+    asym = float(np.linalg.norm(matrix - matrix.T, 2))
+    if asym > rtol * scale:
+        raise NotPositiveDefiniteError(
+            f"{name} must be symmetric: ‖{name} − {name}ᵀ‖₂ / ‖{name}‖₂ = {asym / scale:.3g} "
+            f"exceeds {rtol:g} ({name} = {matrix.tolist()})"
+        )
+    sym = 0.5 * (matrix + matrix.T)
+    try:
+        np.linalg.cholesky(sym)
+    except np.linalg.LinAlgError:
+        lowest = float(np.linalg.eigvalsh(sym).min())
+        raise NotPositiveDefiniteError(
+            f"{name} must be positive definite (all eigenvalues > 0), but its smallest "
+            f"eigenvalue is {lowest:.6g} ({name} = {matrix.tolist()})"
+        ) from None
+
+
+def frequency_grid(omega: ArrayLike) -> NDArray:
+    """Return ``omega`` as a non-empty, finite, non-negative 1-D float array (rad/s).
+
+    Raises
+    ------
+    InputTypeError
+        If ``omega`` is complex or not numeric.
     ShapeError
-        If ``omega`` is not a scalar or 1-D array.
+        If ``omega`` is not a scalar or 1-D array, or holds no frequency.
     NonFiniteError
         If an entry is NaN or infinite.
+    ParameterError
+        If an entry is negative.
     """
-    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    raw = np.asarray(omega)
+    if np.iscomplexobj(raw):
+        raise InputTypeError(f"omega must be real frequencies (rad/s), got complex {omega!r}")
+    try:
+        w = np.atleast_1d(raw.astype(float))
+    except (TypeError, ValueError):
+        raise InputTypeError(
+            f"omega must be a real numeric array of frequencies (rad/s), got {omega!r}"
+        ) from None
     if w.ndim != 1:
         raise ShapeError(f"omega must be a 1-D array of frequencies, got {w.ndim} dimensions")
+    if w.size == 0:
+        raise ShapeError("omega must hold at least one frequency (rad/s), got an empty array")
     if not np.all(np.isfinite(w)):
-        raise NonFiniteError("omega has non-finite entries")
+        raise NonFiniteError(f"omega has non-finite entries: {w[~np.isfinite(w)]}")
     if np.any(w < 0):
-        raise ShapeError("omega must be non-negative (rad/s)")
+        raise ParameterError(
+            f"omega must be non-negative (rad/s), got {w.size - np.count_nonzero(w >= 0)} "
+            f"negative entries, the lowest {w.min():.6g}"
+        )
     return w
+
+
+def positive_frequencies(omega: ArrayLike, reason: str) -> NDArray:
+    """Return ``omega`` (as :func:`frequency_grid`) after checking every entry is > 0.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n_omega,)
+        Frequencies (rad/s).
+    reason : str
+        Why ω = 0 is excluded, appended to the error message.
+
+    Raises
+    ------
+    ParameterError
+        If an entry is zero or negative.
+    """
+    w = frequency_grid(omega)
+    if np.any(w == 0):
+        raise ParameterError(f"omega must be positive (rad/s), got ω = 0: {reason}")
+    return w
+
+
+def nonnegative_integer(name: str, value: object, minimum: int = 0) -> int:
+    """Return ``value`` as an ``int`` ≥ ``minimum``; bools and floats are refused.
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a Python or numpy integer (``True``/``False`` and ``1.0`` are
+        refused) or is below ``minimum``.
+    """
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ParameterError(
+            f"{name} must be an integer >= {minimum}, got {type(value).__name__} {value!r}"
+        )
+    if value < minimum:
+        raise ParameterError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)

@@ -9,7 +9,12 @@ A new structure is a frozen dataclass that subclasses :class:`Regulator`, valida
 parameters in ``__post_init__`` and implements ``_num_den`` (numerator and denominator
 coefficients, highest power first, along a trailing axis). Responses, the Tustin
 discretization, the DC gain, scaling, grid indexing and the state space come from the base
-class.
+class. A python-control ``TransferFunction`` or ``StateSpace`` becomes a
+:class:`RationalRegulator` through :func:`as_regulator`.
+
+Parameters are physical: gains are ≥ 0 (a positive force commands a velocity in its own
+direction, seed 000, eq. 2.29), time constants and corner frequencies ≥ 0, and a regulator
+has no pole in the open right half-plane.
 """
 
 from __future__ import annotations
@@ -24,9 +29,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._validation import frequency_grid
-from compliant.errors import ImproperRegulatorError, ParameterError, ShapeError
+from compliant.errors import (
+    ImproperRegulatorError,
+    InputTypeError,
+    ParameterError,
+    ShapeError,
+    UnsupportedModelError,
+)
 
-__all__ = ["PI", "Admittance", "LeadLag", "RationalRegulator", "Regulator"]
+__all__ = ["PI", "Admittance", "LeadLag", "RationalRegulator", "Regulator", "as_regulator"]
+
+#: A denominator root p is in the open right half-plane when Re p > UNSTABLE_POLE_RTOL · max|p|.
+UNSTABLE_POLE_RTOL = 1e-9
+#: A python-control system's feedthrough D is dropped when |D| ≤ FEEDTHROUGH_RTOL times the
+#: peak gain of its strictly proper part (a D of rounding size, e.g. 5e-16).
+FEEDTHROUGH_RTOL = 1e-10
 
 
 def _parameter(name: str, value: ArrayLike, *, nonnegative: bool = False) -> NDArray:
@@ -158,7 +175,9 @@ class Regulator(ABC):
         Raises
         ------
         ShapeError
-            If ``omega`` is not 1-D or has negative entries.
+            If ``omega`` is not 1-D or is empty.
+        ParameterError
+            If ``omega`` has negative entries.
         NonFiniteError
             If ``omega`` has non-finite entries.
         """
@@ -208,9 +227,10 @@ class Regulator(ABC):
         Raises
         ------
         ParameterError
-            If ``sample_time`` is not a finite positive number.
+            If ``sample_time`` is not a finite positive number or ``omega`` has negative
+            entries.
         ShapeError
-            If ``omega`` is not 1-D or has negative entries.
+            If ``omega`` is not 1-D or is empty.
         NonFiniteError
             If ``omega`` has non-finite entries.
         """
@@ -273,9 +293,9 @@ class Regulator(ABC):
 
         Raises
         ------
-        ShapeError
+        ParameterError
             If the denominator degree differs across the grid (a leading coefficient that is
-            zero for some parameter sets only).
+            zero for some parameter sets only, e.g. ``time_constant`` = 0 for some sets).
         """
         num, den = self._num_den()
         shape = self.batch_shape
@@ -284,7 +304,11 @@ class Regulator(ABC):
         while den.shape[-1] > 1 and np.all(den[..., 0] == 0):
             den = den[..., 1:]
         if np.any(den[..., 0] == 0):
-            raise ShapeError("the denominator degree differs across the parameter grid")
+            raise ParameterError(
+                "the denominator degree differs across the parameter grid (its leading "
+                f"coefficient is 0 for {int(np.count_nonzero(den[..., 0] == 0))} of "
+                f"{den[..., 0].size} parameter sets); realize those sets separately"
+            )
         r = den.shape[-1] - 1
         pad = np.zeros((*shape, r + 1))
         pad[..., r + 1 - num.shape[-1] :] = num[..., max(0, num.shape[-1] - r - 1) :]
@@ -369,14 +393,15 @@ class Admittance(Regulator):
     Parameters
     ----------
     gain : array_like
-        Static gain β_x/c_v (m/(N·s)), finite.
+        Static gain β_x/c_v (m/(N·s)), finite and ≥ 0 (β_x ≥ 0, c_v > 0); 0 switches the
+        regulator off.
     time_constant : array_like
         m_v/c_v (s), finite and ≥ 0; 0 makes the regulator a pure gain.
 
     Raises
     ------
     ParameterError
-        If a parameter is not finite or ``time_constant`` is negative.
+        If a parameter is not finite or is negative.
     ShapeError
         If the parameters do not broadcast together.
 
@@ -398,7 +423,7 @@ class Admittance(Regulator):
 
     def __post_init__(self) -> None:
         self._store(
-            gain=_parameter("gain", self.gain),
+            gain=_parameter("gain", self.gain, nonnegative=True),
             time_constant=_parameter("time_constant", self.time_constant, nonnegative=True),
         )
 
@@ -411,7 +436,7 @@ class Admittance(Regulator):
         Parameters
         ----------
         beta : array_like
-            Amplification parameter β_x (dimensionless; β_o for G_o, β_e for G_e).
+            Amplification parameter β_x (dimensionless; β_o for G_o, β_e for G_e), ≥ 0.
         virtual_mass : array_like
             Virtual inertia m_v (kg), ≥ 0.
         virtual_damping : array_like
@@ -431,17 +456,19 @@ class Admittance(Regulator):
             virtual mass β_x/(m_v s) has no normalized form (2.29); use
             ``RationalRegulator(num=[beta], den=[m_v, 0])``).
         """
-        b = _parameter("beta", beta)
+        b = _parameter("beta", beta, nonnegative=True)
         m = _parameter("virtual_mass", virtual_mass, nonnegative=True)
         c = _parameter("virtual_damping", virtual_damping, nonnegative=True)
         if np.any((m == 0) & (c == 0)):
             raise ImproperRegulatorError(
-                "virtual_mass = virtual_damping = 0 leaves beta/(m_v s + c_v) undefined"
+                "virtual_mass = virtual_damping = 0 leaves beta/(m_v s + c_v) undefined; "
+                f"got virtual_mass={virtual_mass!r}, virtual_damping={virtual_damping!r}"
             )
         if np.any(c == 0):
             raise ParameterError(
-                "virtual_damping must be > 0 for the normalized admittance (2.29); a pure "
-                "virtual mass is RationalRegulator(num=[beta], den=[m_v, 0])"
+                "virtual_damping must be > 0 (N·s/m) for the normalized admittance (2.29), got "
+                f"{virtual_damping!r}; a pure virtual mass is "
+                "RationalRegulator(num=[beta], den=[m_v, 0])"
             )
         return cls(gain=b / c, time_constant=m / c)
 
@@ -480,7 +507,10 @@ class PI(Regulator):
             ki=_parameter("ki", self.ki, nonnegative=True),
         )
         if np.any((self.kp == 0) & (self.ki == 0)):
-            raise ParameterError("kp and ki must not both be 0 (the regulator would be zero)")
+            raise ParameterError(
+                f"kp and ki must not both be 0 (the regulator would be zero), got kp={self.kp!r}, "
+                f"ki={self.ki!r}"
+            )
 
     def _num_den(self) -> tuple[NDArray, NDArray]:
         return _stack(self.kp, self.ki), np.array([1.0, 0.0])
@@ -497,7 +527,7 @@ class LeadLag(Regulator):
     Parameters
     ----------
     gain : array_like
-        K_u (m/(N·s)), finite; the high-frequency gain.
+        K_u (m/(N·s)), finite and ≥ 0; the high-frequency gain.
     zero : array_like
         Zero frequency z (rad/s), finite and ≥ 0.
     pole : array_like
@@ -506,7 +536,7 @@ class LeadLag(Regulator):
     Raises
     ------
     ParameterError
-        If a parameter is not finite, or ``zero`` or ``pole`` is negative.
+        If a parameter is not finite or is negative.
     ShapeError
         If the parameters do not broadcast together.
     """
@@ -520,7 +550,7 @@ class LeadLag(Regulator):
 
     def __post_init__(self) -> None:
         self._store(
-            gain=_parameter("gain", self.gain),
+            gain=_parameter("gain", self.gain, nonnegative=True),
             zero=_parameter("zero", self.zero, nonnegative=True),
             pole=_parameter("pole", self.pole, nonnegative=True),
         )
@@ -533,21 +563,33 @@ class LeadLag(Regulator):
 class RationalRegulator(Regulator):
     """General proper rational regulator G(s) = num(s)/den(s), one parameter set.
 
+    A python-control system converts with :meth:`from_lti` (or :func:`as_regulator`).
+
     Parameters
     ----------
     num : array_like, shape (n_num,)
         Numerator coefficients, highest power first (leading zeros are dropped).
     den : array_like, shape (n_den,)
-        Denominator coefficients, highest power first, leading coefficient ≠ 0.
+        Denominator coefficients, highest power first, leading coefficient ≠ 0; no root p
+        with Re p > 10⁻⁹ max|p| (:data:`UNSTABLE_POLE_RTOL`): poles on the imaginary axis
+        (integral action) are allowed, an unstable regulator is not.
 
     Raises
     ------
     ImproperRegulatorError
         If deg num > deg den or the leading denominator coefficient is 0.
     ParameterError
-        If a coefficient is not finite.
+        If a coefficient is not finite or the denominator has a root in the open right
+        half-plane.
     ShapeError
         If ``num`` or ``den`` is not a non-empty 1-D array.
+
+    Examples
+    --------
+    >>> import control
+    >>> g = RationalRegulator.from_lti(control.tf([0.02], [0.005, 1.0]))
+    >>> float(g.dc_gain())
+    0.02
     """
 
     parameter_names: ClassVar[tuple[str, ...]] = ("num", "den")
@@ -569,7 +611,130 @@ class RationalRegulator(Regulator):
             raise ImproperRegulatorError(
                 f"improper: deg num = {num.size - 1} > deg den = {den.size - 1}"
             )
+        poles = np.roots(den)
+        if poles.size:
+            unstable = poles[poles.real > UNSTABLE_POLE_RTOL * float(np.abs(poles).max())]
+            if unstable.size:
+                raise ParameterError(
+                    "the regulator den must have no root in the open right half-plane (an "
+                    f"unstable regulator), got den={den.tolist()} with poles "
+                    f"{np.round(unstable, 6).tolist()} rad/s"
+                )
         self._freeze(num=num, den=den)
+
+    @classmethod
+    def from_lti(cls, system: control.TransferFunction | control.StateSpace) -> RationalRegulator:
+        """The regulator of a continuous-time SISO python-control system.
+
+        A state space is converted to num(s)/den(s) by python-control (``control.tf``, which
+        returns a minimal form); a direct feedthrough D of rounding size just adds a
+        negligible leading numerator coefficient.
+
+        Parameters
+        ----------
+        system : control.TransferFunction or control.StateSpace
+            SISO, continuous time (``dt`` = 0 or unspecified), force (N) to velocity (m/s).
+
+        Returns
+        -------
+        RationalRegulator
+
+        Raises
+        ------
+        InputTypeError
+            If ``system`` is not a ``TransferFunction`` or ``StateSpace``.
+        ShapeError
+            If ``system`` is not SISO.
+        UnsupportedModelError
+            If ``system`` is discrete time (the sampled loop is set by
+            :class:`compliant.twoport.OuterLoop`).
+        ImproperRegulatorError, ParameterError
+            As for the class.
+        """
+        if not isinstance(system, control.TransferFunction | control.StateSpace):
+            raise InputTypeError(
+                "system must be a python-control TransferFunction or StateSpace, got "
+                f"{type(system).__name__} {system!r}"
+            )
+        if system.ninputs != 1 or system.noutputs != 1:
+            raise ShapeError(
+                f"a regulator must be SISO (force in, velocity out), got {system.noutputs} "
+                f"outputs x {system.ninputs} inputs"
+            )
+        if not system.isctime():
+            raise UnsupportedModelError(
+                f"a regulator must be continuous time, got dt = {system.dt}; give the "
+                "continuous regulator and set OuterLoop(sample_time=...) for the sampled loop"
+            )
+        tf = system if isinstance(system, control.TransferFunction) else control.tf(system)
+        num = np.atleast_1d(np.squeeze(np.asarray(tf.num[0][0], dtype=float)))
+        den = np.atleast_1d(np.squeeze(np.asarray(tf.den[0][0], dtype=float)))
+        return cls(num=_drop_negligible_feedthrough(num, den), den=den)
 
     def _num_den(self) -> tuple[NDArray, NDArray]:
         return self.num, self.den
+
+
+def _drop_negligible_feedthrough(num: NDArray, den: NDArray) -> NDArray:
+    """Numerator without a feedthrough D that is negligible (:data:`FEEDTHROUGH_RTOL`).
+
+    With deg num = deg den, G = D + R(s), D = num[0]/den[0] and R strictly proper. D is
+    negligible when |D| ≤ FEEDTHROUGH_RTOL · max |R(jω)| over 200 frequencies spanning the
+    poles' and zeros' magnitudes two decades either side (a unit-free comparison).
+    """
+    num = np.trim_zeros(num, "f") if np.any(num) else np.zeros(1)
+    if num.size != den.size or den.size < 2 or den[0] == 0 or not np.isfinite(num).all():
+        return num
+    D = num[0] / den[0]
+    rest = num - D * den  # numerator of R, leading coefficient 0
+    roots = np.abs(np.concatenate([np.roots(den), np.roots(rest[1:]) if rest.size > 2 else []]))
+    roots = roots[roots > 0]
+    lo, hi = (roots.min() / 100, roots.max() * 100) if roots.size else (1e-3, 1e3)
+    s = 1j * np.logspace(np.log10(lo), np.log10(hi), 200)
+    peak = float(np.abs(np.polyval(rest[1:], s) / np.polyval(den, s)).max())
+    if abs(D) <= FEEDTHROUGH_RTOL * peak:
+        return rest[1:]
+    return num
+
+
+def as_regulator(
+    value: Regulator | control.TransferFunction | control.StateSpace, name: str = "regulator"
+) -> Regulator:
+    """``value`` as a :class:`Regulator`: regulators pass, python-control systems are wrapped.
+
+    Parameters
+    ----------
+    value : Regulator, control.TransferFunction or control.StateSpace
+        A regulator structure, or a continuous-time SISO python-control system (wrapped by
+        :meth:`RationalRegulator.from_lti`).
+    name : str
+        Name of the argument, used in error messages (e.g. ``"regulator_o"``).
+
+    Returns
+    -------
+    Regulator
+
+    Raises
+    ------
+    InputTypeError
+        If ``value`` is neither (e.g. a bare gain 0.05: write ``Admittance(gain=0.05,
+        time_constant=0.0)``).
+    ShapeError, UnsupportedModelError, ImproperRegulatorError, ParameterError
+        As for :meth:`RationalRegulator.from_lti`.
+
+    Examples
+    --------
+    >>> import control
+    >>> as_regulator(control.tf([1.0], [1.0, 2.0])).den
+    array([1., 2.])
+    """
+    if isinstance(value, Regulator):
+        return value
+    if isinstance(value, control.TransferFunction | control.StateSpace):
+        return RationalRegulator.from_lti(value)
+    raise InputTypeError(
+        f"{name} must be a Regulator (Admittance, PI, LeadLag, RationalRegulator) or a "
+        "continuous-time SISO python-control TransferFunction or StateSpace, got "
+        f"{type(value).__name__} {value!r}; a pure gain g is Admittance(gain=g, "
+        "time_constant=0.0)"
+    )

@@ -7,8 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant._validation import square_matrix
-from compliant.impedance import TargetImpedance, _is_spd, sort_eigenvalues
+from compliant._validation import require_nonsingular, square_matrix
+from compliant.errors import ShapeError
+from compliant.impedance import TargetImpedance, _is_spd, sort_eigenvalues, state_matrix
 
 __all__ = ["LinearEnvironment", "ideal_contact_eigenvalues", "satisfies_theorem_2"]
 
@@ -64,12 +65,20 @@ def ideal_contact_eigenvalues(target: TargetImpedance, environment: LinearEnviro
     Returns
     -------
     ndarray, shape (2n,)
-        Slowest first.
+        Slowest first; the contact may be unstable (eigenvalues with Re λ ≥ 0).
+
+    Raises
+    ------
+    ShapeError
+        If the environment and the target differ in size.
+    SingularMatrixError
+        If J + J_e is singular.
     """
-    combined = TargetImpedance(
-        J=target.J + environment.J_e, C=target.C + environment.C_e, K=target.K + environment.K_e
-    )
-    lam = np.linalg.eigvals(combined.A_t)
+    if environment.n != target.n:
+        raise ShapeError(f"environment has {environment.n} coordinates, target {target.n}")
+    J = target.J + environment.J_e
+    require_nonsingular("J + J_e", J)
+    lam = np.linalg.eigvals(state_matrix(J, target.C + environment.C_e, target.K + environment.K_e))
     return lam[sort_eigenvalues(lam)]
 
 

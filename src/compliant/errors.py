@@ -12,19 +12,28 @@ __all__ = [
     "ConfigurationError",
     "DefectiveImpedanceError",
     "DependentEigenvectorsError",
+    "EigenvalueAssignmentError",
     "FrameNotFoundError",
     "GridLimitedWarning",
     "ImproperRegulatorError",
+    "InputTypeError",
     "NonFiniteError",
+    "NotPositiveDefiniteError",
     "ParameterError",
     "PoleCollisionError",
     "RecoveryNotGuaranteedWarning",
     "ShapeError",
     "SingularEigenvectorMatrixError",
     "SingularMatrixError",
+    "URDFNotFoundError",
+    "URDFParseError",
     "UncontrollableError",
+    "UnknownPoseError",
     "UnobservableError",
+    "UnreachableTargetError",
+    "UnstableModelError",
     "UnstableNominalLoopError",
+    "UnstableTargetError",
     "UnsupportedModelError",
 ]
 
@@ -106,3 +115,67 @@ class GridLimitedWarning(UserWarning):
     """A verdict holds only on the frequencies sampled: the input could not be searched
     between or beyond them (a pure frequency response, or a model the certified search
     cannot bound)."""
+
+
+class NotPositiveDefiniteError(ParameterError):
+    """A matrix that must be symmetric positive definite is not.
+
+    Raised for an inertia matrix (M of seed 001, eq. 4.11; J of eq. 2.2 where app. B needs
+    it) that is not symmetric within the stated relative tolerance or has an eigenvalue
+    ≤ 0: kinetic energy ½ Θ̇ᵀ M Θ̇ must be positive for every non-zero velocity.
+    """
+
+
+class UnstableTargetError(ParameterError):
+    """A target impedance J s² + C s + K has an eigenvalue outside the open left half-plane.
+
+    The target is the behaviour the controller is designed to reproduce (seed 001, eq. 2.2);
+    an unstable target makes the designed closed loop unstable (ch. 3.3).
+    """
+
+
+class EigenvalueAssignmentError(CompliantError):
+    """The computed closed loop does not have the eigenvalues that were assigned to it.
+
+    Raised after an eigenstructure assignment (seed 001, eq. 5.26) when the eigenvalues of
+    A − BG differ from the assigned set by more than the stated tolerance or leave the open
+    left half-plane: the design is numerically unreliable and is not returned.
+    """
+
+
+class UnstableModelError(CompliantError):
+    """A model that an analysis needs asymptotically stable has a pole with Re s ≥ 0
+    (e.g. the balanced truncation of a two-port, seed 000, app. 2.9.2)."""
+
+
+class InputTypeError(CompliantError, TypeError):
+    """An argument is of the wrong kind: a number where a regulator is expected, a tuple where
+    an :class:`~compliant.uncertainty.UncertainImpedance` is expected, a complex or
+    non-numeric array where a real one is. Also a :class:`TypeError`."""
+
+
+class UnknownPoseError(CompliantError, KeyError):
+    """A named configuration (pose) is not among the robot's named poses.
+
+    Also a :class:`KeyError`, so mapping code that expects one keeps working; the message
+    names the pose asked for and lists the known ones.
+    """
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class URDFNotFoundError(CompliantError, FileNotFoundError):
+    """A robot description (URDF) was given as a path that is not a file.
+
+    Also a :class:`FileNotFoundError`.
+    """
+
+
+class URDFParseError(CompliantError):
+    """A robot description (URDF) is not well-formed XML or not a valid URDF model."""
+
+
+class UnreachableTargetError(CompliantError):
+    """Inverse kinematics or a configuration search found no configuration that meets its
+    target (a frame pose, a Cartesian compliance) within tolerance and the joint limits."""

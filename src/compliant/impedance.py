@@ -10,10 +10,20 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from compliant._validation import frequency_grid, require_nonsingular, square_matrix
-from compliant.errors import ShapeError
+from compliant._validation import (
+    frequency_grid,
+    require_nonsingular,
+    require_symmetric_positive_definite,
+    square_matrix,
+)
+from compliant.errors import ParameterError, ShapeError, UnstableTargetError
 
-__all__ = ["TargetImpedance", "modal_matrix", "sort_eigenvalues"]
+__all__ = ["STABILITY_RTOL", "TargetImpedance", "modal_matrix", "sort_eigenvalues", "state_matrix"]
+
+#: A target is stable when every eigenvalue has Re λ < −STABILITY_RTOL · ρ(A_t), ρ the
+#: spectral radius: a margin above rounding that refuses undamped (C = 0) targets, whose
+#: computed eigenvalues scatter about the imaginary axis.
+STABILITY_RTOL = 1e-10
 
 
 def sort_eigenvalues(values: ArrayLike) -> NDArray:
@@ -35,6 +45,26 @@ def _is_spd(a: NDArray) -> bool:
     return bool(np.linalg.eigvalsh(0.5 * (a + a.T)).min() > 0.0)
 
 
+def state_matrix(J: NDArray, C: NDArray, K: NDArray) -> NDArray:
+    """A_t = [[0, I], [−J⁻¹K, −J⁻¹C]] of J ÿ + C ẏ + K y = 0 (seed 001, eq. 2.6), unvalidated.
+
+    Used for combinations that need not be stable, such as a target in contact with an
+    environment (eq. A.12).
+
+    Parameters
+    ----------
+    J, C, K : ndarray, shape (n, n)
+        Inertia (non-singular), damping and stiffness.
+
+    Returns
+    -------
+    ndarray, shape (2n, 2n)
+    """
+    n = J.shape[0]
+    Jinv = np.linalg.inv(J)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-Jinv @ K, -Jinv @ C]])
+
+
 def modal_matrix(J: ArrayLike, K: ArrayLike) -> tuple[NDArray, NDArray]:
     """Modal matrix R of the conservative dynamics J ÿ + K y = 0 (seed 001, eqs. B.15–B.19).
 
@@ -54,13 +84,16 @@ def modal_matrix(J: ArrayLike, K: ArrayLike) -> tuple[NDArray, NDArray]:
     Raises
     ------
     ShapeError
-        If J or K is not symmetric positive definite.
+        If J or K is not square or they differ in size.
+    NotPositiveDefiniteError
+        If J or K is not symmetric positive definite (symmetric within
+        :data:`compliant._validation.SYMMETRY_RTOL` relative to its 2-norm), as eq. B.16
+        needs.
     """
     Jm = square_matrix("J", J)
     Km = square_matrix("K", K, Jm.shape[0])
     for name, mat in (("J", Jm), ("K", Km)):
-        if not _is_spd(mat):
-            raise ShapeError(f"{name} must be symmetric positive definite for eq. B.16")
+        require_symmetric_positive_definite(name, mat)
     omega2, R = scipy.linalg.eigh(Km, Jm)
     return R, omega2
 
@@ -68,6 +101,14 @@ def modal_matrix(J: ArrayLike, K: ArrayLike) -> tuple[NDArray, NDArray]:
 @dataclass(frozen=True, kw_only=True)
 class TargetImpedance:
     """Target impedance ΔD = (J s² + C s + K) ΔY (seed 001, eq. 2.2).
+
+    The matrices need not be symmetric (Example 6.1 case 2 has a non-symmetric C), but the
+    target must be asymptotically stable, since the controller reproduces it (ch. 3.3):
+    every eigenvalue λ of A_t (eqs. 2.6, 3.3), i.e. every root of
+    det(J λ² + C λ + K) = 0, must satisfy Re λ < −τ ρ(A_t) with ρ the spectral radius and
+    τ = :data:`STABILITY_RTOL` = 10⁻¹⁰. A negative damping or stiffness (−C, −K) or an
+    undamped target (C = 0, eigenvalues on the imaginary axis) is refused. J, C, K
+    symmetric positive definite (Theorem 1, app. A) is sufficient.
 
     Parameters
     ----------
@@ -86,6 +127,8 @@ class TargetImpedance:
         If an entry is NaN or infinite.
     SingularMatrixError
         If J or K is singular (J⁻¹ enters A_t, eq. 2.6; K⁻¹ is the static compliance).
+    UnstableTargetError
+        If an eigenvalue violates the stability condition above.
 
     Examples
     --------
@@ -106,6 +149,15 @@ class TargetImpedance:
         K = square_matrix("K", self.K, n)
         require_nonsingular("J", J)
         require_nonsingular("K", K)
+        lam = np.linalg.eigvals(state_matrix(J, C, K))
+        bound = -STABILITY_RTOL * float(np.abs(lam).max())
+        bad = lam[lam.real >= bound]
+        if bad.size:
+            raise UnstableTargetError(
+                "the target impedance J s² + C s + K must be asymptotically stable "
+                f"(every eigenvalue with Re λ < {bound:.3g}, seed 001 ch. 3.3), but it has "
+                f"eigenvalues {np.round(bad, 6).tolist()}; check the signs of C and K"
+            )
         for name, value in (("J", J), ("C", C), ("K", K)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
@@ -129,7 +181,11 @@ class TargetImpedance:
         Raises
         ------
         ShapeError
-            If ``zeta`` has the wrong length or a non-positive entry, or J, K are not SPD.
+            If ``zeta`` has the wrong length.
+        ParameterError
+            If an entry of ``zeta`` is not finite and positive.
+        NotPositiveDefiniteError
+            If J or K is not symmetric positive definite.
         """
         R, omega2 = modal_matrix(J, K)
         n = R.shape[0]
@@ -141,7 +197,7 @@ class TargetImpedance:
         if xi.shape != (n,):
             raise ShapeError(f"zeta must be a scalar or have length {n}, got shape {xi.shape}")
         if not np.all(np.isfinite(xi)) or np.any(xi <= 0):
-            raise ShapeError("zeta must be finite and positive")
+            raise ParameterError(f"zeta must be finite and positive (dimensionless), got {zeta!r}")
         Rinv = np.linalg.inv(R)
         C = 2.0 * Rinv.T @ np.diag(xi * np.sqrt(omega2)) @ Rinv
         return cls(J=np.asarray(J, dtype=float), C=0.5 * (C + C.T), K=np.asarray(K, dtype=float))
@@ -154,9 +210,7 @@ class TargetImpedance:
     @cached_property
     def A_t(self) -> NDArray:
         """State matrix of eq. 2.6, shape (2n, 2n)."""
-        n = self.n
-        Jinv = np.linalg.inv(self.J)
-        return np.block([[np.zeros((n, n)), np.eye(n)], [-Jinv @ self.K, -Jinv @ self.C]])
+        return state_matrix(self.J, self.C, self.K)
 
     @cached_property
     def B_t(self) -> NDArray:
@@ -267,7 +321,10 @@ class TargetImpedance:
         return True
 
     def is_stable(self) -> bool:
-        """Whether all eigenvalues lie in the open left half-plane (ch. 3.3)."""
+        """Whether all eigenvalues lie in the open left half-plane (ch. 3.3).
+
+        Always true for a constructed target: construction refuses unstable ones.
+        """
         return bool(np.all(self.eigenvalues.real < 0))
 
     def satisfies_theorem_1(self) -> bool:
@@ -293,11 +350,11 @@ class TargetImpedance:
 
         Raises
         ------
-        ShapeError
-            If β is not in (0, 1).
+        ParameterError
+            If β is not a number in (0, 1).
         """
-        if not 0.0 < beta < 1.0:
-            raise ShapeError(f"beta must lie in (0, 1), got {beta}")
+        if not isinstance(beta, int | float | np.integer | np.floating) or not 0.0 < beta < 1.0:
+            raise ParameterError(f"beta must be a number in (0, 1) (dimensionless), got {beta!r}")
         j2, c2, k2 = self.J**2, self.C**2, (beta * self.K) ** 2
         with np.errstate(divide="ignore", invalid="ignore"):
             x = np.where(

@@ -9,8 +9,13 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant._validation import require_nonsingular, square_matrix
-from compliant.errors import NonFiniteError, ShapeError
+from compliant._validation import (
+    SYMMETRY_RTOL,
+    require_nonsingular,
+    require_symmetric_positive_definite,
+    square_matrix,
+)
+from compliant.errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = ["ManipulatorModel"]
 
@@ -26,7 +31,9 @@ class ManipulatorModel:
     Parameters
     ----------
     M : array_like, shape (n, n)
-        Inertia matrix M(Θ₀) (kg·m², or the seed's lbf·ft·s²), non-singular.
+        Inertia matrix M(Θ₀) (kg·m², or the seed's lbf·ft·s²), symmetric positive definite:
+        ‖M − Mᵀ‖₂ ≤ 10⁻⁹ ‖M‖₂ (:data:`compliant._validation.SYMMETRY_RTOL`) and every
+        eigenvalue of ½(M + Mᵀ) > 0, since ½ ΔΘ̇ᵀ M ΔΘ̇ is the kinetic energy (eq. 4.11).
     Jc : array_like, shape (n, n)
         Jacobian ΔY = Jc ΔΘ (eq. 3.8), non-singular.
     GR : array_like, shape (n, n), optional
@@ -40,6 +47,10 @@ class ManipulatorModel:
     ------
     ShapeError, NonFiniteError, SingularMatrixError
         On mismatched shapes, non-finite entries, or singular M, Jc or Ts.
+    NotPositiveDefiniteError
+        If M is not symmetric positive definite within the tolerance above.
+    ParameterError
+        If an actuator bandwidth is not positive.
     """
 
     M: NDArray
@@ -55,6 +66,7 @@ class ManipulatorModel:
         GR = np.zeros((n, n)) if self.GR is None else square_matrix("GR", self.GR, n)
         Ts = np.eye(n) if self.Ts is None else square_matrix("Ts", self.Ts, n)
         require_nonsingular("M", M)
+        require_symmetric_positive_definite("M", M, SYMMETRY_RTOL)
         require_nonsingular("Jc", Jc)
         require_nonsingular("Ts", Ts)
         bw = None
@@ -63,9 +75,13 @@ class ManipulatorModel:
             if bw.shape != (n,):
                 raise ShapeError(f"actuator_bandwidths must have shape ({n},), got {bw.shape}")
             if not np.all(np.isfinite(bw)):
-                raise NonFiniteError("actuator_bandwidths has non-finite entries")
+                raise NonFiniteError(
+                    f"actuator_bandwidths must be finite (rad/s), got {bw.tolist()}"
+                )
             if np.any(bw <= 0):
-                raise ShapeError("actuator_bandwidths must be positive (rad/s)")
+                raise ParameterError(
+                    f"actuator_bandwidths must be positive (rad/s), got {bw.tolist()}"
+                )
         for name, value in (
             ("M", M),
             ("Jc", Jc),

@@ -15,6 +15,7 @@ from functools import cached_property
 
 import control
 import numpy as np
+import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
@@ -27,6 +28,7 @@ from compliant.design.robustness import (
 from compliant.environment import LinearEnvironment
 from compliant.errors import (
     DefectiveImpedanceError,
+    EigenvalueAssignmentError,
     NonFiniteError,
     ParameterError,
     PoleCollisionError,
@@ -37,12 +39,21 @@ from compliant.errors import (
 from compliant.impedance import TargetImpedance, sort_eigenvalues
 from compliant.plant import ManipulatorModel
 
-__all__ = ["ImpedanceDesign", "design_impedance_controller", "force_free_inertia"]
+__all__ = [
+    "ASSIGNMENT_RTOL",
+    "ImpedanceDesign",
+    "design_impedance_controller",
+    "force_free_inertia",
+    "verify_assignment",
+]
 
 #: Relative distance below which two poles are considered equal.
 _POLE_RTOL = 1e-9
 #: Reciprocal condition number of U below which eq. 5.26 is refused.
 _U_RCOND = 1e-12
+#: Largest distance, relative to the spectral radius of the assigned set, between an
+#: eigenvalue of the computed A − BG and the assigned eigenvalue it is matched to.
+ASSIGNMENT_RTOL = 1e-8
 
 
 def force_free_inertia(plant: ManipulatorModel, gamma: float = 1.0) -> NDArray:
@@ -77,10 +88,16 @@ def _actuator_poles(
 ) -> NDArray | None:
     if not plant.has_actuators:
         if alpha is not None or actuator_poles is not None:
-            raise ShapeError("alpha and actuator_poles apply only to plants with actuator dynamics")
+            raise ParameterError(
+                "alpha and actuator_poles apply only to plants with actuator dynamics; this "
+                f"plant has none (got alpha={alpha!r}, actuator_poles={actuator_poles!r})"
+            )
         return None
     if (alpha is None) == (actuator_poles is None):
-        raise ShapeError("give exactly one of alpha or actuator_poles")
+        raise ParameterError(
+            "give exactly one of alpha or actuator_poles for a plant with actuator dynamics "
+            f"(got alpha={alpha!r}, actuator_poles={actuator_poles!r})"
+        )
     if alpha is not None:
         if not np.isfinite(alpha) or alpha <= 0:
             raise ParameterError(f"alpha must be positive and finite, got {alpha}")
@@ -90,9 +107,20 @@ def _actuator_poles(
         if poles.shape != (plant.n,):
             raise ShapeError(f"actuator_poles must have shape ({plant.n},), got {poles.shape}")
         if not np.all(np.isfinite(poles)):
-            raise NonFiniteError("actuator_poles must be finite")
+            raise NonFiniteError(f"actuator_poles must be finite (rad/s), got {poles.tolist()}")
         if not np.allclose(np.sort_complex(poles), np.sort_complex(poles.conj())):
-            raise ShapeError("actuator_poles must be a self-conjugate set (G must be real)")
+            raise ParameterError(
+                "actuator_poles must be a self-conjugate set (G must be real), got "
+                f"{poles.tolist()}"
+            )
+        if np.any(poles.real >= 0):
+            raise ParameterError(
+                "actuator_poles are the closed-loop actuator poles s_i (rad/s) and must lie in "
+                f"the open left half-plane (Re s_i < 0), got {poles.tolist()}: the poles "
+                f"{poles[poles.real >= 0].tolist()} would make the closed loop unstable; "
+                "write them negative (e.g. [-40, -50]) or use alpha to place them at "
+                "−α λ_ai (§5.4)"
+            )
     scale = max(1.0, float(np.abs(poles).max()), float(np.abs(target.eigenvalues).max()))
     for p in poles:
         for lam in target.eigenvalues:
@@ -303,12 +331,26 @@ def design_impedance_controller(
         On dimension mismatch or invalid pole specifications.
     DefectiveImpedanceError
         If the target is not simple (app. B): V would not be a basis.
+    ParameterError
+        If both or neither of ``alpha`` and ``actuator_poles`` are given for a plant with
+        actuators (or either for one without), ``alpha`` ≤ 0, or the actuator poles are not
+        a self-conjugate set in the open left half-plane.
     PoleCollisionError
         If an actuator pole equals a target eigenvalue or an open-loop eigenvalue.
     SingularEigenvectorMatrixError
         If U of eq. 5.26 is singular.
+    EigenvalueAssignmentError
+        If the eigenvalues of the computed A − BG differ from the assigned ones by more than
+        :data:`ASSIGNMENT_RTOL` times their spectral radius, or one has Re λ ≥ 0 (checked
+        after the design, see :func:`verify_assignment`).
     SingularMatrixError
         If the DC condition (5.37) cannot be solved for G_d.
+
+    Notes
+    -----
+    The target is stable by construction (:class:`~compliant.impedance.TargetImpedance`
+    refuses a target with an eigenvalue outside the open left half-plane), so with actuator
+    poles in the open left half-plane every assigned eigenvalue is there too.
     """
     if target.n != plant.n:
         raise ShapeError(f"target has dimension {target.n}, plant has {plant.n} joints")
@@ -327,9 +369,13 @@ def design_impedance_controller(
         )
     G = -np.linalg.solve(U.T, m.T).T
     if np.abs(G.imag).max() > 1e-8 * max(1.0, np.abs(G).max()):
-        raise ShapeError("assigned eigenstructure is not self-conjugate: G would be complex")
+        raise EigenvalueAssignmentError(
+            "assigned eigenstructure is not self-conjugate: G would be complex (largest "
+            f"imaginary part {np.abs(G.imag).max():.3g})"
+        )
     G = G.real
     A_cl = plant.A - plant.B @ G
+    verify_assignment(A_cl, S)
     if not _invertible(A_cl):
         raise SingularMatrixError("A - BG is singular: the closed loop has a pole at s = 0")
     P = np.linalg.solve(-A_cl.T, (plant.Jc @ plant.C).T).T  # Jc C (−A + BG)⁻¹
@@ -348,6 +394,53 @@ def design_impedance_controller(
         G=G,
         Gd=Gd,
     )
+
+
+def verify_assignment(A_cl: NDArray, assigned: NDArray, rtol: float = ASSIGNMENT_RTOL) -> None:
+    """Check that A − BG has the assigned eigenvalues and that they are stable (eq. 5.9).
+
+    The eigenvalues of ``A_cl`` are matched one to one with ``assigned`` (minimum total
+    distance); each matched pair must satisfy |λ_i − s_i| ≤ ``rtol`` · max_j |s_j|, and every
+    eigenvalue of ``A_cl`` must have Re λ < 0.
+
+    Parameters
+    ----------
+    A_cl : ndarray, shape (N, N)
+        Closed-loop state matrix A − BG (1/s).
+    assigned : ndarray, shape (N,)
+        Assigned eigenvalues S (rad/s).
+    rtol : float
+        Relative tolerance, :data:`ASSIGNMENT_RTOL` by default.
+
+    Raises
+    ------
+    EigenvalueAssignmentError
+        If an eigenvalue is farther than the tolerance from its assigned value, or is not in
+        the open left half-plane.
+    """
+    lam = np.linalg.eigvals(A_cl)
+    S = np.asarray(assigned, dtype=complex)
+    if lam.shape != S.shape:
+        raise EigenvalueAssignmentError(
+            f"A - BG has {lam.size} eigenvalues but {S.size} were assigned"
+        )
+    scale = max(float(np.abs(S).max()), np.finfo(float).tiny)
+    distance = np.abs(lam[:, None] - S[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(distance)
+    worst = int(np.argmax(distance[rows, cols]))
+    error = distance[rows[worst], cols[worst]] / scale
+    if error > rtol:
+        raise EigenvalueAssignmentError(
+            f"the closed loop A - BG has eigenvalue {lam[rows[worst]]:.6g} where "
+            f"{S[cols[worst]]:.6g} was assigned (relative distance {error:.3g} > {rtol:g}); "
+            "the eigenstructure assignment (eq. 5.26) is numerically unreliable"
+        )
+    unstable = lam[lam.real >= 0]
+    if unstable.size:
+        raise EigenvalueAssignmentError(
+            "the closed loop A - BG must have every eigenvalue in the open left half-plane, "
+            f"but has {np.round(unstable, 6).tolist()}"
+        )
 
 
 def _invertible(a: NDArray) -> bool:

@@ -22,6 +22,7 @@ from compliant._validation import RCOND_SINGULAR, real_matrix, square_matrix
 from compliant.errors import (
     DependentEigenvectorsError,
     NonFiniteError,
+    ParameterError,
     PoleCollisionError,
     RecoveryNotGuaranteedWarning,
     ShapeError,
@@ -324,7 +325,7 @@ def _conjugate_partners(poles: NDArray) -> NDArray:
                 k = int(np.argmax(free))
                 poles[k], partner[i], partner[k] = p.conjugate(), k, i
     if np.any(partner < 0):
-        raise ShapeError(f"poles must be a self-conjugate set, got {poles}")
+        raise ParameterError(f"poles must be a self-conjugate set, got {poles.tolist()}")
     return partner
 
 
@@ -368,7 +369,8 @@ def design_ltr_observer(
     G : array_like, shape (m, n)
         State-feedback gain (eq. 7.3), kept for the compensator.
     poles : array_like, shape (n - j,)
-        Remaining observer poles (rad/s), a self-conjugate set, far in the left half-plane:
+        Remaining observer poles (rad/s), a self-conjugate set with Re μ_i < 0, far in the
+        left half-plane:
         the farther, the closer K G_p is to G (sI - A)^-1 B.
     input_directions : array_like, shape (n - j, m), optional
         w_iᵀ of the remaining poles; the row of a pole's conjugate must be the conjugate
@@ -383,8 +385,10 @@ def design_ltr_observer(
     Raises
     ------
     ShapeError
-        If the shapes do not match, the number of poles is not n - j, the poles are not
-        self-conjugate, or the input directions would make H complex.
+        If the shapes do not match or the number of poles is not n - j.
+    ParameterError
+        If the poles are not a self-conjugate set in the open left half-plane, or the input
+        directions would make H complex.
     NonFiniteError
         If an entry is NaN or infinite.
     UncontrollableError, UnobservableError
@@ -414,7 +418,13 @@ def design_ltr_observer(
             f"the plant has {j} finite zeros: give n - j = {n - j} poles, got {poles.size}"
         )
     if not np.all(np.isfinite(poles)):
-        raise NonFiniteError("poles have non-finite entries")
+        raise NonFiniteError(f"poles must be finite (rad/s), got {poles.tolist()}")
+    if np.any(poles.real >= 0):
+        raise ParameterError(
+            "observer poles must lie in the open left half-plane (Re μ_i < 0, rad/s), got "
+            f"{poles.tolist()}: an observer with the poles {poles[poles.real >= 0].tolist()} "
+            "would be unstable"
+        )
     partner = _conjugate_partners(poles)
     if input_directions is None:
         W = np.zeros((n - j, m), dtype=complex)
@@ -454,9 +464,9 @@ def design_ltr_observer(
         )
     H = np.linalg.solve(V, -W)
     if np.max(np.abs(H.imag)) > _REAL * max(np.max(np.abs(H)), np.finfo(float).tiny):
-        raise ShapeError(
+        raise ParameterError(
             "H is not real: the input direction of each complex pole's conjugate must be the "
-            "conjugate of its own"
+            f"conjugate of its own (largest imaginary part of H {np.max(np.abs(H.imag)):.3g})"
         )
     return LTRObserver(
         A=A,

@@ -15,8 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
-from compliant._validation import frequency_grid
-from compliant.errors import NonFiniteError, ShapeError
+from compliant._validation import frequency_grid, positive_frequencies
+from compliant.errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
     "BendingModeBound",
@@ -44,10 +44,13 @@ def return_difference_singular_values(
     -------
     ndarray, shape (n_omega, m)
         Singular values, largest first.
+
+    Raises
+    ------
+    ParameterError
+        If ``omega`` has a zero or negative entry.
     """
-    w = frequency_grid(omega)
-    if np.any(w == 0):
-        raise ShapeError("omega must be positive: the loop transfer is singular at s = 0")
+    w = positive_frequencies(omega, "the loop transfer is singular at s = 0")
     loop = state_space_response(A, B, G, w)
     m = B.shape[1]
     Go = np.eye(m) + np.linalg.inv(loop)
@@ -70,7 +73,14 @@ class BendingModeBound:
     omega_v : float
         Frequency of the first unmodelled mode (rad/s).
     e_peak : float
-        e(ω_v).
+        e(ω_v) (dimensionless), > e0 + 1.
+
+    Raises
+    ------
+    NonFiniteError
+        If a parameter is not finite.
+    ParameterError
+        If e0 ≤ 0, omega_v ≤ 0 or e_peak − e0 ≤ 1.
 
     Examples
     --------
@@ -87,9 +97,15 @@ class BendingModeBound:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.e0) and np.isfinite(self.omega_v) and np.isfinite(self.e_peak)):
-            raise NonFiniteError("e0, omega_v and e_peak must be finite")
+            raise NonFiniteError(
+                "e0, omega_v and e_peak must be finite, got "
+                f"e0={self.e0!r}, omega_v={self.omega_v!r}, e_peak={self.e_peak!r}"
+            )
         if self.e0 <= 0 or self.omega_v <= 0 or self.e_peak - self.e0 <= 1.0:
-            raise ShapeError("need e0 > 0, omega_v > 0 and e_peak - e0 > 1 (a resonant mode)")
+            raise ParameterError(
+                "need e0 > 0, omega_v > 0 (rad/s) and e_peak - e0 > 1 (a resonant mode), got "
+                f"e0={self.e0!r}, omega_v={self.omega_v!r}, e_peak={self.e_peak!r}"
+            )
 
     @property
     def zeta(self) -> float:
@@ -155,7 +171,9 @@ def check_robustness(
     Raises
     ------
     ShapeError
-        If the arrays do not match or e(ω) is not positive.
+        If the arrays do not match.
+    ParameterError
+        If e(ω) is not finite and positive.
     """
     w = frequency_grid(omega)
     sig = np.asarray(sigma_min, dtype=float)
@@ -163,7 +181,9 @@ def check_robustness(
     if sig.shape != w.shape or e.shape != w.shape:
         raise ShapeError(f"sigma_min {sig.shape} and e(omega) {e.shape} must match omega {w.shape}")
     if not np.all(np.isfinite(e)) or np.any(e <= 0):
-        raise ShapeError("e(omega) must be finite and positive")
+        raise ParameterError(
+            f"e(omega) must be finite and positive (dimensionless), got minimum {np.min(e)!r}"
+        )
     ok = sig > e
     bands: list[tuple[float, float]] = []
     bad = np.flatnonzero(~ok)

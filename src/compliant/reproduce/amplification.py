@@ -191,13 +191,13 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
     human, wall = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
     t0 = time.perf_counter()
     margins = robust_stability_margin(
-        TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w
+        TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w, axis="z"
     )
     margin_seconds = time.perf_counter() - t0
     example = TwoPort.from_robot(robot, q, regulator_o=MU_EXAMPLE_REGULATOR)
     t0 = time.perf_counter()
     mu_example = robust_stability_margin(
-        example, human, wall, omega=MU_OMEGA, method="mu", extend=False
+        example, human, wall, omega=MU_OMEGA, method="mu", extend=False, axis="z"
     )
     mu_seconds = time.perf_counter() - t0
     impact = {
@@ -207,6 +207,7 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
                 human,
                 wall,
                 omega=w,
+                axis="z",
             ).margin
         )
         for g in (0.0115, 0.017, 0.033)
@@ -227,7 +228,7 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
         mu_example=mu_example,
         mu_seconds=mu_seconds,
         exact_example=robust_stability_margin(
-            example, human, wall, omega=MU_OMEGA, refine=False, extend=False
+            example, human, wall, omega=MU_OMEGA, search="grid", extend=False, axis="z"
         ),
         impact_margins=impact,
     )

@@ -5,6 +5,23 @@ prints for Examples 6.1 and 6.2, appendix B and chapter 7, and checks the seed's
 qualitative robustness statements against the uncertainty bound :data:`EXAMPLE_6_1_BOUND`
 (documented in ``docs/kazerooni.md``). :func:`write_kazerooni_report` adds the figures and
 ``summary.md``.
+
+Comparisons are of two kinds. *Input checks* are closed-form transforms of the printed
+inputs (M⁻¹ blocks, actuator poles -α λ_a, G_t(0) = K⁻¹, properties of the given G of
+chapter 7): they check that the inputs were transcribed and read correctly, not the method.
+*Results* are the quantities the seed's design method produces (Λ, V, U, G, G_d, H, ...).
+
+Every comparison is signed. A free scale is used only where the seed's definitions leave
+one: the columns of V (and the link columns of U) are built from latent vectors q_i, which
+eq. 3.5 defines up to a non-zero factor, and the columns of R in appendix B are defined up
+to sign; the scale (sign included) is fitted per column and stated in the quantity's name.
+
+Examples
+--------
+>>> rep = reproduce_kazerooni()
+>>> u = next(c for c in rep.comparisons if c.example == "6.1 case 1" and c.quantity.startswith("U"))
+>>> u.passed, u.input_check
+(True, False)
 """
 
 from __future__ import annotations
@@ -15,6 +32,7 @@ from pathlib import Path
 
 import control
 import numpy as np
+import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from compliant.design.impedance_design import (
@@ -40,17 +58,20 @@ __all__ = [
     "EXAMPLE_6_1_BOUND",
     "KazerooniReproduction",
     "StatementCheck",
+    "Table71Diagnosis",
     "ValueComparison",
     "build_case",
+    "diagnose_table_7_1",
     "relative_error",
     "reproduce_kazerooni",
     "write_kazerooni_report",
 ]
 
-#: Relative tolerance against printed values (ERRATA 1: inputs are printed to 4–5 digits).
+#: Relative tolerance against printed values: the printed inputs have 4–5 digits, so recomputed
+#: outputs differ from the printed ones by up to about 0.2 %.
 DEFAULT_TOLERANCE = 5e-3
 
-#: e(ω) for Example 6.1 (ERRATA 10): 0.4 at low frequency, 2 at the 35 Hz bending mode.
+#: e(ω) for Example 6.1, given in words only: 0.4 at low frequency, 2 at the 35 Hz bending mode.
 EXAMPLE_6_1_BOUND = BendingModeBound(e0=0.4, omega_v=220.0, e_peak=2.0)
 
 #: Frequency grid of the robustness tests and figures (rad/s).
@@ -58,6 +79,8 @@ OMEGA = np.logspace(-2, 4, 1500)
 #: Bands used to compare robustness "at low frequencies" and "at high frequencies".
 LOW_BAND = (0.1, 10.0)
 HIGH_BAND = (220.0, 2200.0)
+#: Half a unit of the last printed digit of the chapter-7 G (4 decimals).
+G_ROUNDING = 5e-5
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,7 +88,9 @@ class ValueComparison:
     """One printed seed value next to the computed one.
 
     ``rel_error`` is max_k |c_k − p_k| / max(|p_k|, 0.01 max|p|): entrywise relative
-    error, with entries below 1 % of the largest compared relative to that 1 %.
+    error of the signed difference, with entries below 1 % of the largest compared relative
+    to that 1 %. ``input_check`` marks a closed-form transform of the printed inputs (a check
+    of the inputs, not a reproduced result of the method).
     """
 
     example: str
@@ -75,6 +100,7 @@ class ValueComparison:
     rel_error: float
     tolerance: float = DEFAULT_TOLERANCE
     note: str = ""
+    input_check: bool = False
 
     @property
     def passed(self) -> bool:
@@ -93,23 +119,114 @@ class StatementCheck:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Table71Diagnosis:
+    """Why Table 7-I's eigenvalues of K(s) differ from those of the printed G.
+
+    With the example's H, H_p C_v = I (H_p the position rows of H, C_v the velocity columns
+    of C), so A − BG − HC is block lower triangular and the eigenvalues of K(s) (eq. 7.4) are
+    exactly {−1, −0.25} ∪ eig(diag(μ₃, μ₄) − Q), Q = B_v G_v (B_v the velocity rows of B,
+    G_v the velocity columns of G). The two fast eigenvalues have trace μ₃ + μ₄ − Q₁₁ − Q₂₂
+    and product μ₃μ₄ − μ₃Q₂₂ − μ₄Q₁₁ + det Q: linear in (Q₁₁, Q₂₂, det Q). The three rows
+    of the table give six numbers for these three unknowns.
+
+    Attributes
+    ----------
+    triangularity : float
+        Largest |entry| of the upper-right block of A − BG − HC over the table's rows,
+        relative to the matrix's norm (0 up to round-off: the structure holds).
+    q_printed : ndarray, shape (3,)
+        (Q₁₁, Q₂₂, Q₁₂Q₂₁) of the printed G.
+    q_table : ndarray, shape (3,)
+        The same, fitted by least squares (relative residuals) to the six printed values
+        (trace and product of the fast pair in each row).
+    fit_residual : float
+        Largest relative residual of that fit.
+    rounding_bound : ndarray, shape (3,)
+        Largest change of (Q₁₁, Q₂₂, Q₁₂Q₂₁) when each entry of G_v moves by half a unit of
+        its 4th decimal (first order).
+    imag_error, real_error : ndarray
+        Relative errors of the imaginary and real parts of the complex pairs (rows 2 and 3)
+        computed with the printed G.
+    rounding_effect : float
+        Largest relative change of those imaginary parts over the 16 corners of the rounding
+        box of G_v (the fast pair does not depend on the position columns of G).
+    b_v : ndarray, shape (2, 2)
+        A velocity block of B within half a unit (±0.5) of the printed integers which, with
+        the printed G_v, gives ``q_table`` (bounded least squares from the printed B_v).
+    b_v_residual : float
+        Largest relative residual of ``b_v`` against ``q_table``.
+    """
+
+    triangularity: float
+    q_printed: NDArray
+    q_table: NDArray
+    fit_residual: float
+    rounding_bound: NDArray
+    imag_error: NDArray
+    real_error: NDArray
+    rounding_effect: float
+    b_v: NDArray
+    b_v_residual: float
+
+    @property
+    def excess(self) -> NDArray:
+        """|q_table − q_printed| in units of ``rounding_bound``."""
+        return np.abs(self.q_table - self.q_printed) / self.rounding_bound
+
+
+@dataclass(frozen=True, kw_only=True)
 class KazerooniReproduction:
     """All comparisons and statement checks of seed 001."""
 
     comparisons: list[ValueComparison]
     statements: list[StatementCheck]
     designs: dict[str, ImpedanceDesign]
+    table_7_1: Table71Diagnosis
 
-    def largest_errors(self) -> dict[str, float]:
-        """Largest relative error per example."""
+    @property
+    def results(self) -> list[ValueComparison]:
+        """Comparisons of reproduced results (the method's outputs)."""
+        return [c for c in self.comparisons if not c.input_check]
+
+    @property
+    def input_checks(self) -> list[ValueComparison]:
+        """Comparisons of closed-form transforms of the printed inputs."""
+        return [c for c in self.comparisons if c.input_check]
+
+    def largest_errors(self, *, input_checks: bool = False) -> dict[str, float]:
+        """Largest relative error per example, over the results (or the input checks)."""
         out: dict[str, float] = {}
-        for c in self.comparisons:
+        for c in self.input_checks if input_checks else self.results:
             out[c.example] = max(out.get(c.example, 0.0), c.rel_error)
         return out
 
 
 def relative_error(computed: ArrayLike, printed: ArrayLike, floor: float = 0.01) -> float:
-    """Entrywise relative error with a floor of ``floor`` times the largest printed entry."""
+    """Entrywise relative error with a floor of ``floor`` times the largest printed entry.
+
+    The difference is signed: a computed value of the opposite sign counts as an error of
+    about 2.
+
+    Parameters
+    ----------
+    computed, printed : array_like
+        Values of the same shape.
+    floor : float, optional
+        Entries smaller than ``floor`` times the largest |printed| are compared relative to
+        that value.
+
+    Returns
+    -------
+    float
+        max_k |c_k − p_k| / max(|p_k|, floor · max|p|).
+
+    Examples
+    --------
+    >>> relative_error([1.25, -2.0], [1.0, -2.0])
+    0.25
+    >>> relative_error([-1.0], [1.0])
+    2.0
+    """
     c, p = np.asarray(computed), np.asarray(printed)
     scale = np.maximum(np.abs(p), floor * np.abs(p).max())
     return float(np.max(np.abs(c - p) / scale))
@@ -118,7 +235,7 @@ def relative_error(computed: ArrayLike, printed: ArrayLike, floor: float = 0.01)
 def _compare(
     example: str, quantity: str, computed: ArrayLike, printed: ArrayLike, **kw: object
 ) -> ValueComparison:
-    c, p = np.asarray(computed), np.asarray(printed)
+    c, p = np.real_if_close(np.asarray(computed), tol=1e6), np.asarray(printed)
     return ValueComparison(
         example=example,
         quantity=quantity,
@@ -140,14 +257,20 @@ def _match(computed: NDArray, printed: NDArray) -> NDArray:
     return np.array(idx)
 
 
-def _align_columns(computed: NDArray, printed: NDArray) -> NDArray:
-    """Scale each computed column onto the printed one (eigenvectors are defined up to scale)."""
-    out = np.empty_like(printed, dtype=float)
+def _align_columns(computed: NDArray, printed: NDArray, rows: slice | None = None) -> NDArray:
+    """Scale each computed column onto the printed one (sign included).
+
+    For columns defined up to a factor only (eigenvectors built from latent vectors). The
+    least-squares scale is fitted on ``rows`` (default: all) and applied to the whole column,
+    so the other rows are compared, not fitted.
+    """
+    rows = slice(None) if rows is None else rows
+    out = np.empty(printed.shape, dtype=complex)
     for k in range(printed.shape[1]):
         c, p = computed[:, k], printed[:, k]
-        scale = np.vdot(c, p) / np.vdot(c, c)
-        out[:, k] = (c * scale).real
-    return out
+        scale = np.vdot(c[rows], p[rows]) / np.vdot(c[rows], c[rows])
+        out[:, k] = c * scale
+    return np.real_if_close(out, tol=1e6)
 
 
 def build_case(case: DesignCase, alpha: float | None = None) -> ImpedanceDesign:
@@ -173,15 +296,26 @@ def _eigen_comparisons(label: str, design: ImpedanceDesign, case: DesignCase) ->
             )
         if "U" in pr:
             n = design.plant.n
-            cols = np.concatenate([j, 2 * n + np.arange(n)])
-            U = design.U[:, cols]
+            # Link columns: the scale of q_i, fitted on the V rows only (U₁₁ = V), so rows
+            # 2n+1..3n are compared, not fitted. Actuator columns: no free scale (U₂₂ = I).
+            link = _align_columns(design.U[:, j], pr["U"][:, : 2 * n], rows=slice(0, 2 * n))
+            actuator = np.real_if_close(design.U[:, 2 * n :], tol=1e6)
             out.append(
-                _compare(label, "U (up to column scale)", _align_columns(U, pr["U"]), pr["U"])
+                _compare(
+                    label,
+                    "U (link columns scaled on their V rows; actuator columns unscaled)",
+                    np.hstack([link, actuator]),
+                    pr["U"],
+                )
             )
     if "actuator_poles" in pr:
         out.append(
             _compare(
-                label, "actuator poles α(−λ_a)", design.actuator_poles.real, pr["actuator_poles"]
+                label,
+                "actuator poles α(−λ_a)",
+                design.actuator_poles.real,
+                pr["actuator_poles"],
+                input_check=True,
             )
         )
     if "G" in pr:
@@ -190,7 +324,7 @@ def _eigen_comparisons(label: str, design: ImpedanceDesign, case: DesignCase) ->
         out.append(_compare(label, "G_d (eq. 5.37)", design.Gd, pr["Gd"]))
     if "Gt_dc" in pr:
         dc = np.diag(np.linalg.inv(design.target.K))
-        out.append(_compare(label, "G_t(0) diagonal", dc, pr["Gt_dc"]))
+        out.append(_compare(label, "G_t(0) = K⁻¹ diagonal", dc, pr["Gt_dc"], input_check=True))
     return out
 
 
@@ -204,8 +338,8 @@ def _example_6_1(comparisons: list, statements: list, designs: dict) -> None:
     e = EXAMPLE_6_1_BOUND
     M_phys, Jc_phys = example_6_1_inertia_and_jacobian()
     c1 = EXAMPLE_6_1["case 1"]
-    comparisons.append(_compare("6.1", "M(Θ₀) from link data", M_phys, c1.M))
-    comparisons.append(_compare("6.1", "Jc from link data", Jc_phys, c1.Jc))
+    comparisons.append(_compare("6.1", "M(Θ₀) from link data", M_phys, c1.M, input_check=True))
+    comparisons.append(_compare("6.1", "Jc from link data", Jc_phys, c1.Jc, input_check=True))
     for key in ("case 1", "case 2", "case 3", "case 4"):
         case = EXAMPLE_6_1[key]
         d = build_case(case)
@@ -218,6 +352,7 @@ def _example_6_1(comparisons: list, statements: list, designs: dict) -> None:
             "A block M⁻¹ (eq. 4.18)",
             d1.plant.A[2:4, 4:6],
             c1.printed["A_manipulator_block"],
+            input_check=True,
         )
     )
     p2 = designs["6.1 case 2"].plant
@@ -227,6 +362,7 @@ def _example_6_1(comparisons: list, statements: list, designs: dict) -> None:
             "J = Jc⁻ᵀ M Jc⁻¹ (eq. 5.41)",
             force_free_inertia(p2),
             EXAMPLE_6_1["case 2"].printed["J"],
+            input_check=True,
         )
     )
     d4 = designs["6.1 case 4"]
@@ -351,6 +487,7 @@ def _example_6_2(comparisons: list, statements: list, designs: dict) -> None:
             "A block M⁻¹Ts diagonal (eq. 4.18)",
             np.diag(d1.plant.A[2:4, 4:6]),
             EXAMPLE_6_2["case 1"].printed["A_manipulator_block"],
+            input_check=True,
         )
     )
     comparisons.extend(_elemental_zeros(d1, EXAMPLE_6_2["case 1"]))
@@ -436,23 +573,25 @@ def _chapter_7(comparisons: list, statements: list) -> None:
     obs = design_ltr_observer(
         ex.A, ex.B, ex.C, ex.G, poles=[-30.0, -36.0], input_directions=[[1.0, 0.0], [0.0, 1.0]]
     )
-    comparisons.append(
-        _compare(
-            "ch. 7", "w_i (finite modes)", _align_rows(obs.input_directions[:2], pr["w"]), pr["w"]
-        )
+    # [z_iᵀ, −w_iᵀ] is a null vector of the system matrix (eq. 7.12): one scale per finite
+    # mode, shared by v_i = z_i and w_i, fitted on both together.
+    m = pr["w"].shape[1]
+    pair = _align_rows(
+        np.hstack([obs.left_eigenvectors[:2], obs.input_directions[:2]]),
+        np.hstack([pr["v_finite"], pr["w"]]),
     )
     comparisons.append(
-        _compare(
-            "ch. 7",
-            "v_i (finite modes, up to scale)",
-            _align_rows(obs.left_eigenvectors[:2], pr["v_finite"]),
-            pr["v_finite"],
-        )
+        _compare("ch. 7", "w_i (finite modes, scale shared with v_i)", pair[:, -m:], pr["w"])
+    )
+    comparisons.append(
+        _compare("ch. 7", "v_i (finite modes, scale shared with w_i)", pair[:, :-m], pr["v_finite"])
     )
     comparisons.append(
         _compare("ch. 7", "v_i (eq. 7.41)", obs.left_eigenvectors[2:].real, pr["v_infinite"])
     )
     comparisons.append(_compare("ch. 7", "H (eq. 7.45)", obs.H, pr["H"]))
+    # The state feedback G is an input of the example: its poles and loop zeros check the
+    # printed G against the numbers stated with it.
     sf = np.linalg.eigvals(ex.A - ex.B @ ex.G)
     comparisons.append(
         _compare(
@@ -460,8 +599,8 @@ def _chapter_7(comparisons: list, statements: list) -> None:
             "eig(A − BG) from the printed G",
             sf[_match(sf, pr["state_feedback_poles"])].real,
             pr["state_feedback_poles"],
-            tolerance=2e-2,
-            note="G is printed to 4 digits (ERRATA 6)",
+            note="poles printed to 2 decimals",
+            input_check=True,
         )
     )
     loop = transmission_zeros(ex.A, ex.B, ex.G)
@@ -471,6 +610,7 @@ def _chapter_7(comparisons: list, statements: list) -> None:
             "zeros of G(sI − A)⁻¹B",
             loop.zeros[_match(loop.zeros, pr["loop_zeros"])].real,
             pr["loop_zeros"],
+            input_check=True,
         )
     )
     trend = []
@@ -487,8 +627,9 @@ def _chapter_7(comparisons: list, statements: list) -> None:
                 f"{label}: eigenvalues of K(s)",
                 p[_match(p, kp)],
                 kp,
-                tolerance=2e-2,
-                note="sensitive to the 4-digit G (ERRATA 6)",
+                tolerance=1e-2,
+                note="computed by the seed with another velocity feedback B_v G_v than "
+                "the printed one (section Table 7-I below)",
             )
         )
         trend.append(np.sort(z.real))
@@ -501,6 +642,80 @@ def _chapter_7(comparisons: list, statements: list) -> None:
             reproduced=all(np.diff(gap) < 0),
             evidence="max distance " + ", ".join(f"{g:.3f}" for g in gap),
         )
+    )
+
+
+def _fast_pair_moments(mu: tuple[float, float], Q: NDArray) -> tuple[float, float]:
+    """Trace and product of eig(diag(μ₃, μ₄) − Q)."""
+    return mu[0] + mu[1] - Q[0, 0] - Q[1, 1], float(np.linalg.det(np.diag(mu) - Q))
+
+
+def diagnose_table_7_1() -> Table71Diagnosis:
+    """Locate the cause of Table 7-I's eigenvalue discrepancy (see :class:`Table71Diagnosis`).
+
+    Returns
+    -------
+    Table71Diagnosis
+        The velocity-feedback block implied by the table against the printed G's, with the
+        effect of rounding the printed G.
+    """
+    ex = CHAPTER_7
+    n = ex.A.shape[0] // 2
+    Bv, Gv = ex.B[n:], ex.G[:, n:]
+    rows = list(ex.table_7_1.items())
+    tri = []
+    for mu, _ in rows:
+        o = design_ltr_observer(ex.A, ex.B, ex.C, ex.G, poles=list(mu), input_directions=np.eye(2))
+        F = ex.A - ex.B @ ex.G - o.H @ ex.C
+        tri.append(np.abs(F[:n, n:]).max() / np.linalg.norm(F))
+    # trace = μ₃ + μ₄ − Q₁₁ − Q₂₂ ; product = μ₃μ₄ − μ₄Q₁₁ − μ₃Q₂₂ + det Q.
+    lhs, rhs = [], []
+    for (m3, m4), (_, kp) in rows:
+        fast = kp[np.argsort(np.abs(kp))][2:]
+        tr, pr = float(fast.sum().real), float(np.prod(fast).real)
+        lhs += [np.array([-1.0, -1.0, 0.0]) / abs(tr), np.array([-m4, -m3, 1.0]) / abs(pr)]
+        rhs += [(tr - m3 - m4) / abs(tr), (pr - m3 * m4) / abs(pr)]
+    x, *_ = np.linalg.lstsq(np.array(lhs), np.array(rhs), rcond=None)
+    residual = float(np.abs(np.array(lhs) @ x - np.array(rhs)).max())
+    Q = Bv @ Gv
+    q_printed = np.array([Q[0, 0], Q[1, 1], Q[0, 1] * Q[1, 0]])
+    q_table = np.array([x[0], x[1], x[0] * x[1] - x[2]])
+    dq = np.abs(Bv).sum(axis=1) * G_ROUNDING  # bound on each row of Q
+    bound = np.array([dq[0], dq[1], abs(Q[0, 1]) * dq[1] + abs(Q[1, 0]) * dq[0]])
+    complex_rows = [(mu, kp) for mu, (_, kp) in rows if np.abs(kp.imag).max() > 0]
+
+    def fast_pairs(G_v: NDArray) -> NDArray:
+        return np.array([np.linalg.eigvals(np.diag(mu) - Bv @ G_v) for mu, _ in complex_rows])
+
+    def imag_parts(G_v: NDArray) -> NDArray:
+        return np.abs(fast_pairs(G_v).imag).max(axis=1)
+
+    base = imag_parts(Gv)
+    printed_imag = np.array([np.abs(kp.imag).max() for _, kp in complex_rows])
+    printed_real = np.array([kp[np.argmax(np.abs(kp.imag))].real for _, kp in complex_rows])
+    corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * Gv.size)).reshape(Gv.size, -1).T
+    effect = max(
+        float(np.abs(imag_parts(Gv + G_ROUNDING * c.reshape(Gv.shape)) / base - 1).max())
+        for c in corners
+    )
+
+    def q_residual(b: NDArray) -> NDArray:
+        Qb = b.reshape(Bv.shape) @ Gv
+        return (np.array([Qb[0, 0], Qb[1, 1], Qb[0, 1] * Qb[1, 0]]) - q_table) / np.abs(q_table)
+
+    b0 = Bv.ravel()
+    fit = scipy.optimize.least_squares(q_residual, b0, bounds=(b0 - 0.5, b0 + 0.5))
+    return Table71Diagnosis(
+        triangularity=float(max(tri)),
+        q_printed=q_printed,
+        q_table=q_table,
+        fit_residual=residual,
+        rounding_bound=bound,
+        imag_error=base / printed_imag - 1,
+        real_error=fast_pairs(Gv).real.mean(axis=1) / printed_real - 1,
+        rounding_effect=effect,
+        b_v=fit.x.reshape(Bv.shape),
+        b_v_residual=float(np.abs(fit.fun).max()),
     )
 
 
@@ -517,7 +732,12 @@ def reproduce_kazerooni() -> KazerooniReproduction:
     _example_6_2(comparisons, statements, designs)
     _appendix_b(comparisons)
     _chapter_7(comparisons, statements)
-    return KazerooniReproduction(comparisons=comparisons, statements=statements, designs=designs)
+    return KazerooniReproduction(
+        comparisons=comparisons,
+        statements=statements,
+        designs=designs,
+        table_7_1=diagnose_table_7_1(),
+    )
 
 
 def _fmt(a: NDArray) -> str:
@@ -528,35 +748,108 @@ def _fmt(a: NDArray) -> str:
     return "[" + ", ".join(f"{x:.5g}" for x in flat) + "]"
 
 
+def _comparison_table(rows: Sequence[ValueComparison]) -> list[str]:
+    lines = [
+        "| example | quantity | printed | computed | rel. error | tol. | ok | note |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in rows:
+        lines.append(
+            f"| {c.example} | {c.quantity} | {_fmt(c.printed)} | {_fmt(c.computed)} | "
+            f"{c.rel_error:.2e} | {c.tolerance:.1%} | {'yes' if c.passed else 'NO'} | {c.note} |"
+        )
+    return lines
+
+
+def _table_7_1_lines(d: Table71Diagnosis) -> list[str]:
+    names = ("Q₁₁", "Q₂₂", "Q₁₂Q₂₁")
+    lines = [
+        "## Table 7-I: the eigenvalues of K(s)",
+        "",
+        "With the printed G, the imaginary parts of the complex eigenvalues of K(s) differ "
+        "from the table by "
+        + ", ".join(f"{e:+.2%}" for e in d.imag_error)
+        + " (rows μ₃ = −30 and −90), their real parts by "
+        + ", ".join(f"{e:+.0e}" for e in d.real_error)
+        + ". Rounding "
+        f"the printed G to ±{G_ROUNDING:g} (half a unit of its 4th decimal) moves them by at "
+        f"most {d.rounding_effect:.2%}: the 4-digit G does not explain the difference.",
+        "",
+        "Because H_p C_v = I in this example (upper-right block of A − BG − HC: "
+        f"{d.triangularity:.0e} of its norm), the eigenvalues of K(s) are exactly −1, −0.25 "
+        "and eig(diag(μ₃, μ₄) − Q), Q = B_v G_v the velocity block of BG. Each row's fast "
+        "pair gives the trace and product of that matrix; the three rows determine "
+        f"(Q₁₁, Q₂₂, det Q) with a largest residual of {d.fit_residual:.1e} (6 numbers, 3 "
+        "unknowns): the table is consistent with one velocity feedback, not the printed one.",
+        "",
+        "| | printed B_v G_v | from Table 7-I | difference / rounding bound of G |",
+        "|---|---|---|---|",
+    ]
+    lines += [
+        f"| {n} | {p:.4f} | {t:.4f} | {x:.0f} |"
+        for n, p, t, x in zip(names, d.q_printed, d.q_table, d.excess, strict=True)
+    ]
+    b = d.b_v
+    lines += [
+        "",
+        "The printed B has integer entries. A velocity block of B within ±0.5 of them, "
+        f"B_v = [[{b[0, 0]:.2f}, {b[0, 1]:.2f}], [{b[1, 0]:.2f}, {b[1, 1]:.2f}]], gives the "
+        f"table's block with the printed G (residual {d.b_v_residual:.0e}). The printed "
+        "numbers locate the cause (the table used another B_v G_v) but do not decide which "
+        "printed input differs from the one used: B printed to integers is sufficient, "
+        "another G (docs/kazerooni.md) is possible too; rounding of G alone is not. The "
+        "table's eigenvalues of K(s) are therefore compared with a 1 % tolerance.",
+        "",
+    ]
+    return lines
+
+
 def _summary_markdown(rep: KazerooniReproduction, figures: Sequence[Path]) -> str:
     lines = [
         "# Seed 001 (Kazerooni) reproduced",
         "",
         "Every value is computed by `compliant` from the seed's printed inputs; the printed",
-        "column is the seed's text (misprints corrected per ERRATA, noted below).",
-        f"Relative error: entrywise, floored at 1 % of the largest entry; default tolerance "
-        f"{DEFAULT_TOLERANCE:.1%}.",
+        "column is the seed's text, with its misprints corrected (each noted below).",
+        f"Relative error: of the signed difference, entrywise, floored at 1 % of the largest "
+        f"entry; default tolerance {DEFAULT_TOLERANCE:.1%}. A free scale is fitted only where "
+        "the seed's definitions leave one (named in the quantity): the columns of V and the "
+        "link columns of U are built from latent vectors, defined up to a factor (the link "
+        "columns of U take the scale fitted on their V rows, so their last rows are compared, "
+        "not fitted); the actuator columns of U have no free scale (U₂₂ = I); the columns of "
+        "R in appendix B are defined up to sign.",
         "",
-        "## Largest relative error per example",
+        "Misprints corrected (rows and columns counted from 1): Example 6.1 case 1, U row 3, "
+        "column 5 prints −1.2890 for −1.2990 (−40 × 3.2475e-2); case 2, V row 4, column 2 "
+        "prints 18.3259 for 18.8259 (as in U); case 3's stiffness in X is printed 0.01538 but "
+        "the case uses 0.615; Example 6.2, S prints 11.521 for −11.521 and U row 2, column 6 "
+        "prints 5.3584D-00 for 5.3584e-3; chapter 7, H row 4, column 2 prints 0.9 for 9 and "
+        "Table 7-I prints μ₂ = −25 for −0.25.",
         "",
-        "| example | largest relative error |",
-        "|---|---|",
+        "## Largest relative error per example (reproduced results)",
+        "",
+        "| example | largest relative error | in |",
+        "|---|---|---|",
     ]
-    lines += [f"| {k} | {v:.2e} |" for k, v in rep.largest_errors().items()]
+    for example, err in rep.largest_errors().items():
+        worst = max((c for c in rep.results if c.example == example), key=lambda c: c.rel_error)
+        lines.append(f"| {example} | {err:.2e} | {worst.quantity} |")
     lines += [
         "",
-        "## Printed against computed",
+        "## Reproduced results",
         "",
-        "| example | quantity | printed | computed | rel. error | tol. | ok | note |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for c in rep.comparisons:
-        lines.append(
-            f"| {c.example} | {c.quantity} | {_fmt(c.printed)} | {_fmt(c.computed)} | "
-            f"{c.rel_error:.2e} | {c.tolerance:.1%} | {'yes' if c.passed else 'NO'} | {c.note} |"
-        )
-    lines += [
+        "Quantities produced by the seed's design method.",
         "",
+        *_comparison_table(rep.results),
+        "",
+        "## Input checks",
+        "",
+        "Closed-form transforms of the printed inputs (inverse inertia blocks, actuator poles",
+        "−α λ_a, G_t(0) = K⁻¹, J from eq. 5.41, the given state feedback of chapter 7). They",
+        "check that the inputs were read correctly; they are not results of the method.",
+        "",
+        *_comparison_table(rep.input_checks),
+        "",
+        *_table_7_1_lines(rep.table_7_1),
         "## Statements of the seed",
         "",
         f"Uncertainty bound for Example 6.1: e(ω) = {EXAMPLE_6_1_BOUND.e0} + |E_v(jω)|, "

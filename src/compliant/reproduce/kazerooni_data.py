@@ -2,9 +2,9 @@
 
 Inputs (inertia matrices, Jacobians, target impedances, actuator bandwidths) are the
 numbers the seed gives; they are in the seed's units (lbf, ft, s) and are used unit-free.
-``printed`` holds the seed's printed outputs, with the misprints of ``shared/ERRATA.md``
-corrected (noted per entry). They are used only as the reference column of comparisons:
-the library never copies them into a result.
+``printed`` holds the seed's printed outputs, with its misprints corrected (each noted
+where it is corrected, with the check that shows it). They are used only as the reference
+column of comparisons: the library never copies them into a result.
 """
 
 from __future__ import annotations
@@ -113,11 +113,14 @@ EXAMPLE_6_1: dict[str, DesignCase] = {
                 ]
             ),
             "actuator_poles": np.array([-40.0, -50.0]),
+            # U[3, 5] is printed -1.2890; it is -1.2990. The actuator columns have no free
+            # scale (U₂₂ = I, eq. 5.23) and their row 3 is s_i x row 1 (eq. 5.24):
+            # -40 x 3.2475e-2 = -1.2990 (the other entries obey the rule to the printed digits).
             "U": np.array(
                 [
                     [2.7321, 2.7321, 2.7321, 2.7321, 3.2475e-02, -2.1506e-02],
                     [-3.6502, -3.6502, -2.1075, -2.1075, -3.3604e-02, 7.6031e-02],
-                    [-34.4812, -53.8768, -44.5150, -69.5547, -1.2890, 1.0753],
+                    [-34.4812, -53.8768, -44.5150, -69.5547, -1.2990, 1.0753],
                     [46.0696, 71.9837, 34.3382, 53.6535, 1.3441, -3.8016],
                     [7.3663, 17.9840, 15.4295, 37.6697, 1.0, 0.0],
                     [-0.9753, -2.3812, 1.4209, 3.4690, 0.0, 1.0],
@@ -166,7 +169,8 @@ EXAMPLE_6_1: dict[str, DesignCase] = {
         actuator_bandwidths=None,
         J=_J_61,
         C=_C_61,
-        # ERRATA 4: the text says 0.01538 lbf/ft in X, but the case uses case 1's target.
+        # The text says 0.01538 lbf/ft in X, but the case uses case 1's target (the printed
+        # G and G_d match K = 0.615).
         K=_K_61,
         alpha=None,
         printed={
@@ -218,7 +222,7 @@ EXAMPLE_6_2: dict[str, DesignCase] = {
         alpha=3.0,
         printed={
             "A_manipulator_block": np.array([6.6534, 12.346]),
-            # ERRATA 5: the third eigenvalue is -11.521 (printed without its sign in S).
+            # The third eigenvalue is -11.521 (printed without its sign in S).
             "Lambda": np.array([-8.9244, -13.944, -11.521, -18.0021]),
             "V": np.array(
                 [
@@ -229,7 +233,7 @@ EXAMPLE_6_2: dict[str, DesignCase] = {
                 ]
             ),
             "actuator_poles": np.array([-38.4, -48.0]),
-            # ERRATA 5: U[1, 5] is 5.3584e-3 (printed "5.3584D-00").
+            # U[1, 5] is 5.3584e-3 (printed "5.3584D-00"; U₂₂ = I fixes its scale).
             "U": np.array(
                 [
                     [-0.5460, -0.5460, 1.5000, 1.5000, 4.5121e-03, 0.0],
@@ -320,11 +324,11 @@ CHAPTER_7 = Chapter7Example(
         "w": np.array([[1.0, 0.0], [0.0, 1.0]]),
         "v_finite": np.array([[-1.0, 0.0, 0.0, 0.0], [0.0, -4.0, 0.0, 0.0]]),
         "v_infinite": np.array([[-0.0333, 0.0, -0.0322, 0.0], [0.0, -0.0278, 0.0, -0.1103]]),
-        # ERRATA 6: H[3, 1] is 9 (printed 0.9).
+        # H[3, 1] is 9 (printed 0.9: with 0.9, -36 is not an eigenvalue of A - HC).
         "H": np.array([[1.0, 0.0], [0.0, 0.25], [30.0, 0.0], [0.0, 9.0]]),
         "loop_zeros": np.array([-4.3270, -1.3675]),
     },
-    # ERRATA 6: "mu_2 = -25" in the first row is -0.25.
+    # "mu_2 = -25" in the first row is -0.25 (the plant zero, as in the other rows).
     table_7_1={
         (-10.0, -12.0): (
             np.array([-2.8097, -1.2652]),

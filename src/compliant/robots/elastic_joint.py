@@ -9,14 +9,28 @@ compensation through the motor set point θ_d = q_d + K⁻¹ g(q_d) (eq. 2.42).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from compliant.errors import ConfigurationError, FrameNotFoundError, ParameterError
+from compliant.errors import (
+    ConfigurationError,
+    FrameNotFoundError,
+    ParameterError,
+    URDFNotFoundError,
+    URDFParseError,
+)
 
 __all__ = [
     "ElasticJointLinearization",
@@ -24,6 +38,76 @@ __all__ = [
     "InteractionFrames",
     "JointControllerGains",
 ]
+
+
+_T = TypeVar("_T")
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Redirect the process's file descriptor 2 (C and C++ diagnostics) into a list.
+
+    The list is filled when the block exits. Where fd 2 cannot be redirected, nothing is
+    captured and the block runs unchanged.
+    """
+    lines: list[str] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, AttributeError, ValueError):
+        yield lines
+        return
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            with contextlib.suppress(OSError, AttributeError, TypeError):
+                ctypes.CDLL(None).fflush(None)
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            lines.extend(sink.read().decode("utf-8", errors="replace").splitlines())
+
+
+def _parse_urdf(build: Callable[[], _T], text: str, origin: str) -> _T:
+    """Check ``text`` as URDF XML, then run the pinocchio ``build`` with its stderr captured.
+
+    Raises
+    ------
+    URDFParseError
+        On malformed XML (line and column given), a root element other than ``<robot>``,
+        or a document the URDF parser rejects (its diagnostics in the message).
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as err:
+        line, column = err.position
+        raise URDFParseError(
+            f"{origin} is not well-formed XML (line {line}, column {column + 1}): {err}; "
+            "expected a URDF document"
+        ) from None
+    if root.tag != "robot":
+        raise URDFParseError(f"{origin} has root element <{root.tag}>, expected <robot>")
+    with _captured_stderr() as diagnostics:
+        try:
+            model = build()
+        except (ValueError, RuntimeError) as err:
+            failure: Exception | None = err
+        else:
+            failure = None
+    if failure is not None:
+        messages = [
+            line.removeprefix("Error:").strip()
+            for line in diagnostics
+            if line.strip() and not line.lstrip().startswith("at line")
+        ]
+        detail = "; ".join(messages) if messages else str(failure)
+        raise URDFParseError(
+            f"{origin} is not a valid URDF model: {detail}; expected every joint with a "
+            "parent, a child and (revolute or prismatic) limits, and every link named once"
+        ) from None
+    return model
 
 
 def _vector(name: str, value: ArrayLike, n: int, *, positive: bool, allow_zero: bool = False):
@@ -217,14 +301,33 @@ class ElasticJointRobot:
             Path of a URDF file, or the URDF document itself (a string starting with "<").
         stiffness, damping, rotor_inertia, gains, frames, name
             As for the class.
+
+        Raises
+        ------
+        URDFNotFoundError
+            If ``urdf`` is neither XML text nor the path of an existing file (also a
+            :class:`FileNotFoundError`).
+        URDFParseError
+            If the document is not well-formed XML or not a valid URDF model. The URDF
+            parser's own diagnostics (written by its C++ code to the process's standard
+            error) are captured and put into the message instead.
         """
         text = str(urdf)
         if text.lstrip().startswith("<"):
-            model = pin.buildModelFromXML(text)
+            model = _parse_urdf(lambda: pin.buildModelFromXML(text), text, "the URDF text")
         else:
-            if not Path(text).is_file():
-                raise FileNotFoundError(f"URDF file not found: {text}")
-            model = pin.buildModelFromUrdf(text)
+            path = Path(text)
+            if not path.is_file():
+                raise URDFNotFoundError(
+                    f"URDF file not found: {text!r} (resolved to {str(path.resolve())!r}); "
+                    "expected the path of an existing URDF file or URDF XML text "
+                    "starting with '<'"
+                )
+            model = _parse_urdf(
+                lambda: pin.buildModelFromUrdf(str(path)),
+                path.read_text(encoding="utf-8", errors="replace"),
+                f"URDF file {text!r}",
+            )
         return cls(
             model=model,
             stiffness=stiffness,

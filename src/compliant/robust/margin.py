@@ -8,6 +8,7 @@ method and its guarantees.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Literal
 
@@ -17,11 +18,25 @@ import slycot
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
-from compliant._validation import frequency_grid
-from compliant.errors import ShapeError, SingularMatrixError, UnstableNominalLoopError
+from compliant._validation import frequency_grid, positive_frequencies
+from compliant.errors import (
+    GridLimitedWarning,
+    ParameterError,
+    ShapeError,
+    SingularMatrixError,
+    UnstableNominalLoopError,
+    UnsupportedModelError,
+)
+from compliant.response import FrequencyResponse
+from compliant.robust.certify import ModalForm, certified_minimum
 from compliant.robust.exact import disks_may_meet, zero_in_rectangles, zero_witness
 from compliant.twoport.model import TwoPort
-from compliant.uncertainty import PARAMETER_NAMES, UncertainImpedance, lft_matrix
+from compliant.uncertainty import (
+    PARAMETER_NAMES,
+    UncertainImpedance,
+    lft_matrix,
+    require_uncertain_impedance,
+)
 
 __all__ = ["DEFAULT_OMEGA", "RobustStabilityMargin", "nominal_stability", "robust_stability_margin"]
 
@@ -69,7 +84,17 @@ class RobustStabilityMargin:
     capped_by : str or ndarray
         "" when a destabilizing set bounds the margin, "mass" when a mass of the scaled box
         reaches zero first (the loop's degree would change), "zero frequency" when a real
-        pole crosses s = 0.
+        pole crosses s = 0, "infinite frequency" when roots escape through s = ∞.
+    grid_limited : bool
+        True when the verdict holds on the sampled frequencies only (a frequency response,
+        a delayed model, or ``search`` "grid"/"refined"); a :class:`GridLimitedWarning` was
+        emitted.
+    certified : bool or ndarray
+        The certified search closed: no destabilizing pair exists at any frequency of
+        ``band`` below ``lower`` (False wherever ``grid_limited``).
+    band : tuple of float
+        Frequencies the verdict covers (rad/s): (ε, ∞) for the certified search, with s = 0
+        and s = ∞ decided in closed form; the grid's ends otherwise.
     notes : tuple of str
         What the analysis could not check for this input.
     """
@@ -87,7 +112,21 @@ class RobustStabilityMargin:
     nominal_stable: bool | NDArray
     nominal_stability_method: str
     capped_by: str | NDArray
+    grid_limited: bool = False
+    certified: bool | NDArray = False
+    band: tuple[float, float] = (0.0, np.inf)
     notes: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        shape = np.shape(self.margin)
+        what = f"margin={self.margin:.6g}" if shape == () else f"batch of {shape}"
+        if self.grid_limited:
+            scope = "grid-limited"
+        elif np.all(self.certified):
+            scope = "certified over all frequencies"
+        else:
+            scope = "certified search not closed everywhere"
+        return f"RobustStabilityMargin({self.method}, {what}, {scope})"
 
     @property
     def complementary_stable(self) -> bool | NDArray:
@@ -101,10 +140,7 @@ def _grid(omega: ArrayLike | None) -> NDArray:
     """The analysis grid: positive frequencies, sorted, without repeats."""
     if omega is None:
         return DEFAULT_OMEGA
-    w = np.unique(frequency_grid(omega))
-    if w.size == 0 or np.any(w <= 0):
-        raise ShapeError("omega must hold positive frequencies")
-    return w
+    return np.unique(positive_frequencies(omega, "the impedances have a pole at s = 0"))
 
 
 def extended_grid(omega: ArrayLike) -> NDArray:
@@ -201,6 +237,9 @@ def nominal_stability(
 
 # -- sources ---------------------------------------------------------------------------------
 
+#: Relative size of D (against the largest |Y(jω)| on the grid) treated as rounding of D = 0.
+D_TOLERANCE = 1e-9
+
 
 @dataclass(frozen=True)
 class _Problem:
@@ -209,45 +248,102 @@ class _Problem:
     response_at: object  # callable ω of shape (..., k) -> (..., k, 2, 2), or None
     realization: tuple[NDArray, NDArray, NDArray] | None
     stability_method: str
+    rational: bool  # the response is the realization's (no delay): certifiable
 
 
-def _problem(twoport: object, omega: NDArray, axis: int | str) -> _Problem:
+def _lti_realization(sys: control.LTI) -> control.StateSpace:
+    """A stable-where-the-model-is realization of a python-control 2x2 system.
+
+    A transfer function is realized entry by entry (each entry's own poles), never through
+    a common-denominator realization: for high-order mechanical models the latter can carry
+    spurious unstable poles (the entries' polynomials hold coefficients over 100 decades).
+    """
+    if isinstance(sys, control.StateSpace):
+        return sys
+    blocks = [[control.ss(sys[i, j]) for j in range(2)] for i in range(2)]
+    n = [[b.nstates for b in row] for row in blocks]
+    N = sum(map(sum, n))
+    A = np.zeros((N, N))
+    B = np.zeros((N, 2))
+    C = np.zeros((2, N))
+    D = np.zeros((2, 2))
+    k = 0
+    for i in range(2):
+        for j in range(2):
+            blk, m = blocks[i][j], n[i][j]
+            A[k : k + m, k : k + m] = blk.A
+            B[k : k + m, j] = blk.B[:, 0]
+            C[i, k : k + m] = blk.C[0]
+            D[i, j] = blk.D[0, 0]
+            k += m
+    return control.ss(A, B, C, D)
+
+
+def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Problem:
     if isinstance(twoport, TwoPort):
+        if axis is None:
+            raise ParameterError(
+                "a TwoPort is reduced to one Cartesian axis: pass axis= ('x', 'y', 'z', "
+                "'rx', 'ry' or 'rz')"
+            )
 
         def response_at(w: NDArray) -> NDArray:
             return twoport.axis_response_at(w, axis)
 
-        method = "pade" if twoport.outer_loop.delay > 0 else "poles"
+        delayed = twoport.outer_loop.delay > 0
         return _Problem(
             twoport.axis_response(omega, axis),
             omega,
             response_at,
             twoport.axis_realization(axis),
-            method,
+            "pade" if delayed else "poles",
+            not delayed,
         )
     if isinstance(twoport, control.TransferFunction | control.StateSpace):
-        sys = control.ss(twoport)
-        if sys.ninputs != 2 or sys.noutputs != 2:
-            raise ShapeError(f"the two-port must be 2x2, got {sys.noutputs}x{sys.ninputs}")
-        if not sys.isctime():
-            raise ShapeError("the two-port must be a continuous-time system")
-        if np.any(sys.D != 0):
-            raise ShapeError(
-                "the two-port must be strictly proper (D = 0), as a mechanical "
-                "admittance with mass is"
+        if twoport.ninputs != 2 or twoport.noutputs != 2:
+            raise ShapeError(f"the two-port must be 2x2, got {twoport.noutputs}x{twoport.ninputs}")
+        if not twoport.isctime():
+            raise UnsupportedModelError("the two-port must be a continuous-time system")
+        sys = _lti_realization(twoport)
+        A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+        Y = state_space_response(A, B, C, omega)
+        size = float(np.abs(Y).max(initial=0.0))
+        if np.abs(D).max(initial=0.0) > D_TOLERANCE * size:
+            raise UnsupportedModelError(
+                f"the two-port must be strictly proper: |D| = {np.abs(D).max():.3g} exceeds "
+                f"{D_TOLERANCE:g} x max|Y(jω)| = {D_TOLERANCE * size:.3g} (a mechanical "
+                "admittance with mass has D = 0)"
             )
-        A, B, C = sys.A, sys.B, sys.C
 
         def response_at(w: NDArray) -> NDArray:
             return state_space_response(A, B, C, w.ravel()).reshape(*w.shape, 2, 2)
 
-        return _Problem(
-            state_space_response(A, B, C, omega), omega, response_at, (A, B, C), "poles"
-        )
-    raise ShapeError(
-        "twoport must be a TwoPort, a python-control 2x2 LTI system, or a "
-        "frequency response with nominal_stable stated"
+        return _Problem(Y, omega, response_at, (A, B, C), "poles", True)
+    raise ParameterError(
+        "twoport must be a TwoPort, a python-control 2x2 StateSpace or TransferFunction, a "
+        f"FrequencyResponse or FrequencyResponseData; got {type(twoport).__name__}"
     )
+
+
+def _frequency_response(twoport: object, omega: NDArray | None) -> FrequencyResponse | None:
+    """The input as a validated FrequencyResponse, or None for a model."""
+    if isinstance(twoport, FrequencyResponse):
+        fr = twoport
+    elif isinstance(twoport, control.FrequencyResponseData):
+        fr = FrequencyResponse.from_frd(twoport)
+    elif isinstance(twoport, np.ndarray | list | tuple):
+        if omega is None:
+            raise ParameterError("a response given as an array needs its omega")
+        fr = FrequencyResponse(np.asarray(omega, dtype=float), np.asarray(twoport))
+    else:
+        return None
+    if fr.shape != (2, 2):
+        raise ShapeError(f"the two-port response must be 2x2 per frequency, got {fr.shape}")
+    if omega is not None and not (
+        np.shape(omega) == fr.omega.shape and np.allclose(omega, fr.omega, rtol=1e-12)
+    ):
+        raise ShapeError("omega does not match the frequencies of the response given")
+    return fr
 
 
 #: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
@@ -510,37 +606,89 @@ def _mu_bounds(M: NDArray, complexify: float) -> NDArray:
     return out.reshape(M.shape[:-2])
 
 
+def _infinite_frequency(
+    realization: tuple, operator: UncertainImpedance, environment: UncertainImpedance, batch: tuple
+) -> NDArray:
+    """Smallest κ at which a root escapes through s = ∞ (∞ if none below the masses' cap).
+
+    As s → ∞, Y ≈ C B/s and Z ≈ m s, so f → det(I + C B diag(m_o, m_e)), real and bilinear
+    in the two masses; it vanishes inside the κ-box first at a corner pair, along which it
+    is quadratic in κ (as in :func:`_zero_frequency`). A sign change there changes the loop's
+    degree: roots pass through infinity without crossing the finite jω axis.
+    """
+    _, B, C = realization
+    CB = np.broadcast_to(C @ B, (*batch, 2, 2))
+    det = CB[..., 0, 0] * CB[..., 1, 1] - CB[..., 0, 1] * CB[..., 1, 0]
+    (mo, _, _), (wo, _, _) = operator.nominal, operator.deviation
+    (me, _, _), (we, _, _) = environment.nominal, environment.deviation
+    f0 = 1.0 + CB[..., 0, 0] * mo + CB[..., 1, 1] * me + det * mo * me
+    kappa = np.full(batch, np.inf)
+    for so in (-1.0, 1.0):
+        for se in (-1.0, 1.0):
+            a1 = (
+                CB[..., 0, 0] * so * wo
+                + CB[..., 1, 1] * se * we
+                + det * (so * wo * me + se * we * mo)
+            )
+            a2 = det * so * se * wo * we
+            for root in _positive_roots(a2, a1, f0):
+                kappa = np.minimum(kappa, root)
+    return kappa
+
+
+def _check_impedance(name: str, value: object, axis: int | str | None) -> UncertainImpedance:
+    """The impedance box, refused if its kind does not match the axis's motion."""
+    value = require_uncertain_impedance(name, value)
+    rotational = axis in ("rx", "ry", "rz", 3, 4, 5)
+    if axis is not None and rotational != (value.motion == "rotational"):
+        wanted = "rotational" if rotational else "translational"
+        raise ParameterError(
+            f"{name} is a {value.motion} impedance box but axis {axis!r} is {wanted}: give "
+            f"{wanted} ranges (UncertainImpedance(..., motion={wanted!r}))"
+        )
+    return value
+
+
+SEARCHES = ("certified", "refined", "grid")
+#: Relative certification gap of a margin equal to the mass cap (see robust_stability_margin).
+CAP_GAP = 1e-3
+
+
 def robust_stability_margin(
-    twoport: TwoPort | control.LTI | ArrayLike,
+    twoport: TwoPort | control.LTI | FrequencyResponse | control.FrequencyResponseData | ArrayLike,
     operator: UncertainImpedance,
     environment: UncertainImpedance,
     omega: ArrayLike | None = None,
     method: Literal["exact", "mu"] = "exact",
     *,
-    axis: int | str = "z",
+    axis: int | str | None = None,
     nominal_stable: bool | ArrayLike | None = None,
     complexify: float = 0.0,
     tol: float = 1e-6,
-    refine: bool = True,
+    search: Literal["certified", "refined", "grid"] = "certified",
     extend: bool = True,
 ) -> RobustStabilityMargin:
     """Robust stability margin of a per-axis two-port against two uncertain impedances.
 
     Parameters
     ----------
-    twoport : TwoPort, python-control 2x2 LTI, or array_like of shape (..., n_omega, 2, 2)
+    twoport : TwoPort, python-control 2x2 LTI, FrequencyResponse or FrequencyResponseData
         The per-axis two-port (eq. 2.3). A :class:`TwoPort` (with ``axis``) may hold a whole
-        regulator grid; a frequency response needs ``nominal_stable``.
+        regulator grid. A transfer function is realized entry by entry. A frequency
+        response (also an array of shape (..., n_omega, 2, 2) with its ``omega``) needs
+        ``nominal_stable`` and gives a verdict on its grid only.
     operator, environment : UncertainImpedance
         The uncertain impedances (eqs. 2.7–2.8).
     omega : array_like, optional
-        Frequency grid (rad/s), positive; the seed's 200 points in [1e-2, 1e2] by default.
+        Frequency grid (rad/s), positive: where per-frequency curves are reported and the
+        search starts; the seed's 200 points in [1e-2, 1e2] by default.
     method : {"exact", "mu"}
         "exact": zero exclusion on the rectangles' Möbius images (docs/robust.md). "mu": the
         mixed-μ upper bound of slycot ``ab13md`` (a lower bound on the margin) with a μ lower
         bound from a verified destabilizing Δ per frequency.
     axis : int or str
-        Cartesian axis of a :class:`TwoPort`.
+        Cartesian axis of a :class:`TwoPort` ("x", "y", "z", "rx", "ry", "rz"); required for
+        a TwoPort. Rotational axes need rotational impedance boxes.
     nominal_stable : bool or array_like, optional
         Required with a frequency-response input: the caller's statement that the nominal
         loop is stable.
@@ -548,14 +696,16 @@ def robust_stability_margin(
         μ method: relative complex uncertainty added to each real parameter (the seed uses
         0.05), making the bound continuous in ω at the price of conservatism.
     tol : float
-        Relative width of the exact bracket.
-    refine : bool
-        Refine the critical frequency between grid points (exact method with a model; the μ
-        method stays on the grid).
+        Relative width of the margin's bracket, (upper − lower)/upper.
+    search : {"certified", "refined", "grid"}
+        "certified" (default, models without delay): the margin is decided over all
+        frequencies in [ε, ∞) by the certified interval search (:mod:`compliant.robust.certify`),
+        independent of the grid. "refined": the grid plus a zoom on its minimum. "grid": the
+        grid only, as the seed does. The last two, and any frequency-response input or
+        delayed model, give ``grid_limited=True`` and a :class:`GridLimitedWarning`.
     extend : bool
-        Also search EXTENSION_BELOW decades below and EXTENSION_ABOVE decades above the grid
-        (:func:`extended_grid`): a loop can lose stability at a structural resonance above
-        the band of interest. ``False`` analyses the given grid only, as the seed does.
+        Extend the grid EXTENSION_BELOW decades below and EXTENSION_ABOVE above
+        (:func:`extended_grid`) for a model; ``False`` analyses the given grid only.
 
     Returns
     -------
@@ -565,45 +715,52 @@ def robust_stability_margin(
     ------
     UnstableNominalLoopError
         If the nominal loop is unstable (for a grid, if every point is).
+    ParameterError
+        On an unknown method or search, a bad tolerance, an impedance of the wrong kind.
     ShapeError
-        On malformed inputs.
+        On malformed arrays.
     """
     if method not in ("exact", "mu"):
-        raise ShapeError(f"method must be 'exact' or 'mu', got {method!r}")
-    if not (np.isfinite(tol) and 0 < tol < 0.1):
-        raise ShapeError("tol must lie in (0, 0.1)")
-    # μ is evaluated on the grid only; its bracket, critical frequency and destabilizing
-    # values then all refer to the grid.
-    refine = refine and method == "exact"
-    w = _grid(omega)
+        raise ParameterError(f"method must be 'exact' or 'mu', got {method!r}")
+    if search not in SEARCHES:
+        raise ParameterError(f"search must be one of {SEARCHES}, got {search!r}")
+    if not (isinstance(tol, float | int) and np.isfinite(tol) and 0 < tol < 0.1):
+        raise ParameterError(f"tol must lie in (0, 0.1), got {tol!r}")
+    axis_used = axis if isinstance(twoport, TwoPort) else None
+    operator = _check_impedance("operator", operator, axis_used)
+    environment = _check_impedance("environment", environment, axis_used)
+    fr = _frequency_response(twoport, omega)
     notes: list[str] = []
-    if extend and isinstance(twoport, TwoPort | control.LTI):
-        w = extended_grid(w)
-        notes.append(
-            f"grid extended to [{w[0]:.3g}, {w[-1]:.3g}] rad/s: crossings outside "
-            "the requested band count too"
-        )
-    if isinstance(twoport, TwoPort | control.LTI):
-        prob = _problem(twoport, w, axis)
-        if nominal_stable is not None:
-            raise ShapeError("nominal_stable is decided from the model; do not state it")
-        stable, _ = nominal_stability(*prob.realization, operator, environment)
-    else:
-        Y = np.asarray(twoport, dtype=complex)
-        if Y.ndim < 3 or Y.shape[-2:] != (2, 2) or Y.shape[-3] != w.size:
-            raise ShapeError(
-                f"frequency response must have shape (..., {w.size}, 2, 2), got {Y.shape}"
-            )
+    if fr is not None:
+        w = fr.omega
         if nominal_stable is None:
-            raise ShapeError(
+            raise ParameterError(
                 "a frequency-response input needs nominal_stable: the margin is "
                 "meaningless without a stable nominal loop"
             )
-        prob = _Problem(Y, w, None, None, "stated")
-        stable = np.broadcast_to(np.asarray(nominal_stable, dtype=bool), Y.shape[:-3])
+        prob = _Problem(fr.data, w, None, None, "stated", False)
+        stable = np.broadcast_to(np.asarray(nominal_stable, dtype=bool), fr.batch_shape)
         notes.append(
-            "zero-frequency crossings, refinement and the grid extension need a model; not done"
+            "a frequency response cannot be searched between or beyond its grid, nor at s = 0"
         )
+    else:
+        w = _grid(omega)
+        if extend:
+            w = extended_grid(w)
+        if nominal_stable is not None:
+            raise ParameterError("nominal_stable is decided from the model; do not state it")
+        prob = _problem(twoport, w, axis)
+        stable, _ = nominal_stability(*prob.realization, operator, environment)
+    if method == "mu":
+        search = "grid"
+    elif search == "certified" and not prob.rational:
+        search = "refined" if prob.response_at is not None else "grid"
+        if prob.realization is not None:
+            notes.append(
+                "the loop's delay makes the model non-rational: the certified search is not "
+                "applied (a Padé model would be certified instead of the loop); searched "
+                "on the grid with refinement"
+            )
     batch = prob.Y.shape[:-3]
     stable = np.broadcast_to(stable, batch)
     if not np.any(stable):
@@ -613,40 +770,87 @@ def robust_stability_margin(
         )
     cap = min(operator.mass_limit, environment.mass_limit)
     cap = cap if np.isfinite(cap) else 1e6
+    n_pt = int(np.prod(batch))
+    tol_b = tol / 4.0  # bisection at points, inside the certification gap
     prune = method == "exact" and batch != ()
-    lo, hi = _kappa_search(prob.Y, w, operator, environment, cap, tol, prune)
+    lo, hi = _kappa_search(prob.Y, w, operator, environment, cap, tol_b, prune)
     hi_f = np.where(np.isnan(hi), np.inf, hi)
     k_idx = np.argmin(hi_f, axis=-1)
     upper = np.take_along_axis(hi_f, k_idx[..., None], axis=-1)[..., 0]
     lower = np.min(lo, axis=-1)
     w_star = w[k_idx]
-    Yc = np.take_along_axis(prob.Y, k_idx[..., None, None, None], axis=-3)[..., 0, :, :]
-    refined = np.zeros(batch, dtype=bool)
-    if refine and prob.response_at is not None:
-        k_ref, k_ref_low, w_ref, Y_ref = _refine(prob, w, hi, operator, environment, cap, tol)
-        refined = k_ref < upper
-        upper = np.where(refined, k_ref, upper)
-        lower = np.where(refined, np.minimum(lower, k_ref_low), lower)
-        w_star = np.where(refined, w_ref, w_star)
-        Yc = np.where(refined[..., None, None], Y_ref, Yc)
     kappa0 = np.full(batch, np.inf)
+    kappa_inf = np.full(batch, np.inf)
     if prob.realization is not None:
         kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
-    else:
-        notes.append("a real pole through s = 0 is not detected from a frequency response")
+        kappa_inf = _infinite_frequency(prob.realization, operator, environment, batch)
+    ends = np.minimum(np.minimum(kappa0, kappa_inf), cap)
+    certified = np.zeros(batch, dtype=bool)
+    certified_lower = np.zeros(batch)
+    found = np.zeros(batch, dtype=bool)
+    if search == "certified":
+        A, B, C = (np.broadcast_to(x, (*batch, *x.shape[-2:])) for x in prob.realization)
+        form = ModalForm.from_realization(
+            A.reshape(n_pt, *A.shape[-2:]),
+            B.reshape(n_pt, *B.shape[-2:]),
+            C.reshape(n_pt, *C.shape[-2:]),
+            w,
+            prob.Y.reshape(n_pt, w.size, 2, 2),
+        )
+
+        def evaluate(owner: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
+            # The modal form, within its checked accuracy of the model, costs O(N) per point.
+            Yq = form.at(owner, points)
+            return _kappa_pairs(
+                Yq, points, owner, n_pt, operator, environment, cap, tol_b, True, start=best
+            )
+
+        # Zoom on the grid minimum first: a near-final upper bound lets the certification
+        # exclude most intervals at once.
+        k_ref, _, w_ref, _ = _refine(prob, w, hi, operator, environment, cap, tol_b)
+        zoomed = k_ref < upper
+        upper = np.where(zoomed, k_ref, upper)
+        w_star = np.where(zoomed, w_ref, w_star)
+        start = np.minimum(upper, ends).reshape(n_pt)
+        # A margin pinned at the mass cap is certified to CAP_GAP below it: κ(ω) can stay
+        # within rounding of the cap over whole bands, where a tighter gap costs without end.
+        gap = np.where(start >= cap, max(tol, CAP_GAP), tol)
+        cs = certified_minimum(form, w, start, evaluate, operator, environment, gap)
+        found = (cs.upper < start).reshape(batch) | zoomed
+        improved = (cs.upper < start).reshape(batch)
+        upper = np.where(improved, cs.upper.reshape(batch), upper)
+        w_star = np.where(improved, cs.frequency.reshape(batch), w_star)
+        certified = cs.certified.reshape(batch) & stable
+        certified_lower = cs.lower.reshape(batch)
+    elif search == "refined" and prob.response_at is not None:
+        k_ref, k_ref_low, w_ref, _ = _refine(prob, w, hi, operator, environment, cap, tol_b)
+        found = k_ref < upper
+        upper = np.where(found, k_ref, upper)
+        lower = np.where(found, np.minimum(lower, k_ref_low), lower)
+        w_star = np.where(found, w_ref, w_star)
     capped = np.where(
-        kappa0 < np.minimum(upper, cap), "zero frequency", np.where(upper >= cap, "mass", "")
+        np.minimum(kappa0, kappa_inf) < np.minimum(upper, cap),
+        np.where(kappa0 <= kappa_inf, "zero frequency", "infinite frequency"),
+        np.where(upper >= cap, "mass", ""),
     )
-    upper = np.minimum(np.minimum(upper, kappa0), cap)
-    lower = np.minimum(np.minimum(lower, kappa0), cap)
-    w_crit = np.where(capped == "", w_star, np.where(capped == "zero frequency", 0.0, np.nan))
-    # Destabilizing parameters at (ω*, κ = upper).
+    upper = np.minimum(upper, ends)
+    lower = np.where(certified, certified_lower, np.minimum(lower, ends))
+    w_crit = np.where(
+        capped == "",
+        w_star,
+        np.where(capped == "zero frequency", 0.0, np.where(capped == "mass", np.nan, np.inf)),
+    )
+    # Destabilizing parameters at (ω*, κ = upper), from the model's own response there.
+    wc = np.where(np.isfinite(w_crit) & (w_crit > 0), w_crit, float(w[0]))
+    if prob.response_at is not None:
+        Yc = prob.response_at(np.reshape(wc, (*batch, 1))).reshape(*batch, 2, 2)
+    else:
+        Yc = np.take_along_axis(prob.Y, k_idx[..., None, None, None], axis=-3)[..., 0, :, :]
     det = Yc[..., 0, 0] * Yc[..., 1, 1] - Yc[..., 0, 1] * Yc[..., 1, 0]
-    wc = np.where(np.isfinite(w_crit) & (w_crit > 0), w_crit, 1.0)
     (co, ao, bo), (ce, ae, be) = operator.rectangle(wc.ravel()), environment.rectangle(wc.ravel())
     shape = np.shape(wc)
     rect = [x.reshape(shape) for x in (co, ao, bo, ce, ae, be)]
-    found, zo, ze = zero_witness(
+    witness, zo, ze = zero_witness(
         Yc[..., 0, 0],
         Yc[..., 1, 1],
         det,
@@ -665,9 +869,24 @@ def robust_stability_margin(
         mu_up = _mu_bounds(M, complexify)
         hi_grid = np.where(np.isnan(hi), np.inf, hi)  # unpruned: the μ method never prunes
         mu_low = np.where(np.isfinite(hi_grid), 1.0 / hi_grid, 0.0)
-        lower = np.minimum(np.minimum(1.0 / np.max(mu_up, axis=-1), kappa0), cap)
+        lower = np.minimum(1.0 / np.max(mu_up, axis=-1), ends)
         margin = lower
         per_frequency = 1.0 / np.where(mu_up > 0, mu_up, np.nan)
+    grid_limited = search != "certified"
+    band = (float(w[0]), float(w[-1]) if grid_limited else np.inf)
+    if grid_limited:
+        warnings.warn(
+            f"the margin was searched on {w.size} frequencies in [{w[0]:.3g}, {w[-1]:.3g}] "
+            "rad/s only: a critical frequency between or beyond them can be missed, so the "
+            "margin may be optimistic",
+            GridLimitedWarning,
+            stacklevel=2,
+        )
+    elif not np.all(certified | ~stable):
+        notes.append(
+            "the certified search did not close at some points (floating-point resolution "
+            "reached): their lower bound is the grid's"
+        )
     unstable = ~stable
     margin = np.where(unstable, 0.0, margin)
     lower = np.where(unstable, 0.0, lower)
@@ -687,10 +906,13 @@ def robust_stability_margin(
         nominal_stable=_scalar(stable),
         nominal_stability_method=prob.stability_method,
         capped_by=_scalar(np.where(unstable, "unstable nominal", capped)),
+        grid_limited=grid_limited,
+        certified=_scalar(certified),
+        band=band,
         notes=tuple(notes)
         + (
             ()
-            if found.all() or np.all(capped != "")
+            if witness.all() or np.all(capped != "")
             else ("no destabilizing witness found at some points",)
         ),
     )
@@ -702,30 +924,39 @@ def complementary_stability(
     environment: UncertainImpedance,
     omega: ArrayLike | None = None,
     *,
-    axis: int | str = "z",
+    axis: int | str | None = None,
     extend: bool = True,
 ) -> bool | NDArray:
-    """Classification margin ≥ 1 on the frequency grid, without computing the margin.
+    """Whether the margin is ≥ 1 (eq. 2.11), decided over all frequencies.
 
-    Stable nominal loop, no zero of det(I + Y Z) on the unscaled boxes at any grid frequency
-    (exact test per frequency), no real pole through s = 0 and no mass reaching zero inside
-    the boxes. It agrees with ``robust_stability_margin(...).complementary_stable`` computed
-    on the same grid without refinement.
+    Stable nominal loop, no zero of det(I + Y Z) on the unscaled boxes at any frequency in
+    [ε, ∞) — the grid's points tested exactly, the rest excluded by the certified interval
+    search at κ = 1 — no real pole through s = 0, none through ∞, and no mass reaching zero
+    inside the boxes. Points the search cannot close (a margin of exactly 1 to floating-point
+    resolution) are decided by the exact margin.
 
     Parameters
     ----------
-    twoport : TwoPort or python-control 2x2 LTI
+    twoport : TwoPort or python-control 2x2 LTI (without delay)
     operator, environment : UncertainImpedance
     omega : array_like, optional
-        Frequencies (rad/s); the seed's grid by default.
+        Frequencies where the search starts (rad/s); the seed's grid by default.
     axis : int or str
-        Cartesian axis of a :class:`TwoPort`.
+        Cartesian axis of a :class:`TwoPort`; required for a TwoPort.
     extend : bool
-        Search beyond the grid as :func:`robust_stability_margin` does.
+        Start from the extended grid, as :func:`robust_stability_margin` does.
     """
+    axis_used = axis if isinstance(twoport, TwoPort) else None
+    operator = _check_impedance("operator", operator, axis_used)
+    environment = _check_impedance("environment", environment, axis_used)
     w = _grid(omega)
     w = extended_grid(w) if extend else w
     prob = _problem(twoport, w, axis)
+    if not prob.rational:
+        raise UnsupportedModelError(
+            "complementary_stability needs a rational model (no delay); use "
+            "robust_stability_margin, which states what it could check"
+        )
     stable, _ = nominal_stability(*prob.realization, operator, environment)
     batch = prob.Y.shape[:-3]
     n = int(np.prod(batch))
@@ -738,6 +969,39 @@ def complementary_stability(
         np.ones(wi.size),
     ).reshape(*batch, w.size)
     kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
+    kappa_inf = _infinite_frequency(prob.realization, operator, environment, batch)
     cap = min(operator.mass_limit, environment.mass_limit)
-    out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1) & (kappa0 >= 1.0) & (cap >= 1.0)
+    out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1)
+    out &= (kappa0 >= 1.0) & (kappa_inf >= 1.0) & (cap >= 1.0)
+    todo = np.flatnonzero(out.ravel())
+    if todo.size:
+        A, B, C = (np.broadcast_to(x, (*batch, *x.shape[-2:])) for x in prob.realization)
+        flat = [x.reshape(n, *x.shape[-2:])[todo] for x in (A, B, C)]
+        form = ModalForm.from_realization(*flat, w, prob.Y.reshape(n, w.size, 2, 2)[todo])
+
+        def evaluate(owner: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
+            Yq = form.at(owner, points)
+            z = _decide(
+                Yq, operator.rectangle(points), environment.rectangle(points), np.ones(points.size)
+            )
+            return np.zeros(points.size), np.where(z, 1.0 - 1e-3, np.inf)
+
+        tol = 1e-9
+        cs = certified_minimum(
+            form,
+            w,
+            np.full(todo.size, 1.0 / (1.0 - tol)),
+            evaluate,
+            operator,
+            environment,
+            tol,
+            stop_below=1.0,
+            widen=False,
+        )
+        # A two-port the search cannot close (margin within rounding of 1) counts as not
+        # complementary stable: the verdict never errs on the optimistic side.
+        verdict = cs.certified & (cs.upper >= 1.0)
+        flat_out = out.ravel().copy()
+        flat_out[todo] = verdict
+        out = flat_out.reshape(batch)
     return _scalar(out)

@@ -18,8 +18,8 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from compliant._validation import frequency_grid
-from compliant.errors import NonFiniteError, ParameterError, ShapeError
+from compliant._validation import frequency_grid, nonnegative_integer
+from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
     "DEFAULT_OMEGA",
@@ -46,9 +46,13 @@ def _two_port(Y: ArrayLike) -> NDArray:
     try:
         arr = np.asarray(Y, dtype=complex)
     except (TypeError, ValueError):
-        raise ShapeError("Y must be a numeric array of shape (..., n_omega, 2, 2)") from None
-    if arr.ndim < 3 or arr.shape[-2:] != (2, 2):
-        raise ShapeError(f"Y must have shape (..., n_omega, 2, 2), got {arr.shape}")
+        raise InputTypeError(
+            f"Y must be a numeric array of shape (..., n_omega, 2, 2), got {type(Y).__name__}"
+        ) from None
+    if arr.ndim < 3 or arr.shape[-2:] != (2, 2) or arr.shape[-3] == 0:
+        raise ShapeError(
+            f"Y must have shape (..., n_omega, 2, 2) with n_omega >= 1, got {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise NonFiniteError("Y has non-finite entries (NaN or inf)")
     return arr
@@ -72,11 +76,11 @@ def impedance_response(m: ArrayLike, c: ArrayLike, k: ArrayLike, omega: ArrayLik
     Parameters
     ----------
     m : array_like
-        Mass (kg), finite.
+        Mass (kg), finite and ≥ 0.
     c : array_like
-        Damping (N·s/m), finite.
+        Damping (N·s/m), finite and ≥ 0.
     k : array_like
-        Stiffness (N/m), finite.
+        Stiffness (N/m), finite and ≥ 0 (a passive impedance).
     omega : array_like, shape (n_omega,)
         Non-negative frequencies (rad/s).
 
@@ -90,23 +94,29 @@ def impedance_response(m: ArrayLike, c: ArrayLike, k: ArrayLike, omega: ArrayLik
     Raises
     ------
     ParameterError
-        If m, c or k is not finite or not real.
+        If m, c or k is not finite, not real or negative, or ``omega`` has a negative entry.
     ShapeError
-        If m, c and k do not broadcast, or ``omega`` is not 1-D or has negative entries.
+        If m, c and k do not broadcast, or ``omega`` is not 1-D or is empty.
     NonFiniteError
         If ``omega`` has non-finite entries.
     """
     w = frequency_grid(omega)
     arrays = []
-    for name, value in (("m", m), ("c", c), ("k", k)):
+    for name, value, unit in (("m", m, "kg"), ("c", c, "N·s/m"), ("k", k, "N/m")):
         arr = np.asarray(value)
         if np.iscomplexobj(arr) or not np.all(np.isfinite(arr.astype(float))):
             raise ParameterError(f"{name} must be finite and real, got {value!r}")
+        if np.any(arr.astype(float) < 0):
+            raise ParameterError(
+                f"{name} must be >= 0 for a passive impedance ({unit}), got {value!r}"
+            )
         arrays.append(arr.astype(float)[..., None])
     try:
         mm, cc, kk = np.broadcast_arrays(*arrays)
     except ValueError:
-        raise ShapeError("m, c and k do not broadcast together") from None
+        raise ShapeError(
+            f"m, c and k do not broadcast together: shapes {[a.shape[:-1] for a in arrays]}"
+        ) from None
     with np.errstate(divide="ignore", invalid="ignore"):
         spring = np.where(kk == 0, 0.0, kk / w)  # k/ω, ±inf at ω = 0
     Z = np.empty(np.broadcast_shapes(mm.shape, w.shape), dtype=complex)
@@ -284,7 +294,7 @@ def amplification_cost(Y: ArrayLike, beta: ArrayLike) -> NDArray:
         Two-port frequency responses (m/(N·s)) on the evaluation grid (the seed uses
         :data:`DEFAULT_OMEGA`), finite.
     beta : array_like, broadcastable to (...)
-        Desired force amplification β (dimensionless).
+        Desired force amplification β (dimensionless), > 0.
 
     Returns
     -------
@@ -297,11 +307,21 @@ def amplification_cost(Y: ArrayLike, beta: ArrayLike) -> NDArray:
         If Y is not (..., n_omega, 2, 2) or beta does not broadcast against (...).
     NonFiniteError
         If Y or beta is not finite.
+    ParameterError
+        If an entry of beta is ≤ 0 (C_β compares the magnitude ratio |Y_eo|/|Y_ee| with β).
     """
     _, _, Y_eo, Y_ee = _entries(Y)
-    b = np.asarray(beta, dtype=float)
+    try:
+        b = np.asarray(beta, dtype=float)
+    except (TypeError, ValueError):
+        raise InputTypeError(f"beta must be a real number or array, got {beta!r}") from None
     if not np.all(np.isfinite(b)):
-        raise NonFiniteError("beta has non-finite entries")
+        raise NonFiniteError(f"beta has non-finite entries: {beta!r}")
+    if np.any(b <= 0):
+        raise ParameterError(
+            "beta, the desired force amplification (dimensionless), must be > 0 (C_β "
+            f"compares it with the magnitude ratio |Y_eo|/|Y_ee|), got {beta!r}"
+        )
     try:
         np.broadcast_shapes(b.shape, Y_ee.shape[:-1])
     except ValueError:
@@ -367,23 +387,34 @@ def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = 
     Raises
     ------
     ShapeError
-        If ``t`` is not 1-D with at least 2 strictly increasing samples, or y's last axis
-        does not match it, or set_point does not broadcast against (...).
+        If ``t`` is not 1-D with at least 2 samples, or y's last axis does not match it, or
+        set_point does not broadcast against (...).
     NonFiniteError
         If t, y or set_point has non-finite entries.
     ParameterError
-        If ``normalize`` and a set point is 0.
+        If ``t`` is not strictly increasing or starts before 0, or ``normalize`` and a set
+        point is 0.
     """
     tt = np.asarray(t, dtype=float)
     yy = np.asarray(y, dtype=float)
     sp = np.asarray(set_point, dtype=float)
-    if tt.ndim != 1 or tt.size < 2 or np.any(np.diff(tt) <= 0):
-        raise ShapeError("t must be a 1-D array of at least 2 strictly increasing times")
+    if tt.ndim != 1 or tt.size < 2:
+        raise ShapeError(f"t must be a 1-D array of at least 2 times (s), got shape {tt.shape}")
     if yy.ndim == 0 or yy.shape[-1] != tt.size:
         raise ShapeError(f"y must have shape (..., {tt.size}) to match t, got {yy.shape}")
     for name, arr in (("t", tt), ("y", yy), ("set_point", sp)):
         if not np.all(np.isfinite(arr)):
             raise NonFiniteError(f"{name} has non-finite entries")
+    if np.any(np.diff(tt) <= 0):
+        k = int(np.argmax(np.diff(tt) <= 0))
+        raise ParameterError(
+            f"t must be strictly increasing (s), but t[{k}] = {tt[k]!r} >= t[{k + 1}] = "
+            f"{tt[k + 1]!r}"
+        )
+    if tt[0] < 0:
+        raise ParameterError(
+            f"t must start at or after 0 s (the ITAE weight t must be >= 0), got t[0] = {tt[0]!r}"
+        )
     try:
         np.broadcast_shapes(sp.shape, yy.shape[:-1])
     except ValueError:
@@ -393,7 +424,9 @@ def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = 
     error = np.abs(yy - sp[..., None])
     if normalize:
         if np.any(sp == 0):
-            raise ParameterError("normalize=True needs non-zero set points")
+            raise ParameterError(
+                f"normalize=True needs non-zero set points, got {np.count_nonzero(sp == 0)} zeros"
+            )
         error = error / np.abs(sp)[..., None]
     return np.trapezoid(tt * error, tt, axis=-1)
 
@@ -445,25 +478,30 @@ def step_itae(
 
     Raises
     ------
-    TypeError
-        If an entry of ``system`` is not a python-control LTI system.
+    InputTypeError
+        If an entry of ``system`` is not a python-control LTI system (also a
+        :class:`TypeError`).
     ShapeError
         If a system is not SISO.
     ParameterError
-        If ``tau`` or ``n_samples`` is out of range, or a default set point (DC gain) is not
-        finite (a pole at s = 0): pass ``set_point`` explicitly.
+        If ``tau`` or ``n_samples`` is out of range (``n_samples`` must be an integer, not a
+        float or bool), or a default set point (DC gain) is not finite (a pole at s = 0):
+        pass ``set_point`` explicitly.
     """
     systems = _systems(system)
+    if isinstance(tau, bool) or not isinstance(tau, int | float | np.integer | np.floating):
+        raise ParameterError(f"tau must be a finite positive time (s), got {tau!r}")
     if not np.isfinite(tau) or tau <= 0:
         raise ParameterError(f"tau must be a finite positive time (s), got {tau!r}")
-    if int(n_samples) != n_samples or n_samples < 2:
-        raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+    n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
     for sys in systems.flat:
         if not isinstance(sys, control.LTI):
-            raise TypeError(f"system must be a python-control LTI system, got {type(sys)}")
+            raise InputTypeError(
+                f"system must be a python-control LTI system, got {type(sys).__name__} {sys!r}"
+            )
         if sys.ninputs != 1 or sys.noutputs != 1:
             raise ShapeError(f"system must be SISO, got {sys.noutputs}x{sys.ninputs}")
-    t = np.linspace(0.0, tau, int(n_samples))
+    t = np.linspace(0.0, tau, n_samples)
     y = np.array([control.step_response(sys, T=t).outputs for sys in systems.flat])
     y = y.reshape(*systems.shape, t.size)
     if set_point is None:
@@ -484,7 +522,7 @@ def _abs_costs(name: str, costs: ArrayLike, valid: ArrayLike | None) -> tuple[ND
     else:
         v = np.asarray(valid)
         if v.dtype != bool:
-            raise ShapeError(f"valid must be a boolean mask, got dtype {v.dtype}")
+            raise InputTypeError(f"valid must be a boolean mask, got dtype {v.dtype}")
         try:
             mask = np.broadcast_to(v, c.shape)
         except ValueError:
@@ -525,9 +563,11 @@ def normalize_costs(
 
     Raises
     ------
+    InputTypeError
+        If a mask is not boolean.
     ShapeError
-        If a mask is not boolean or does not broadcast, or the number of masks differs from
-        the number of cost arrays.
+        If a mask does not broadcast, or the number of masks differs from the number of
+        cost arrays.
     NonFiniteError
         If a valid cost is not finite.
     ParameterError
@@ -575,7 +615,8 @@ def global_cost(
         Amplification, transparency and ITAE costs of every parameter set, of one shape (or
         one such array per controller).
     weights : array_like, shape (3,)
-        w = [w_β, w_T, w_I], finite and ≥ 0; the seed's Fig. 2.11 uses [1, 1, 1].
+        w = [w_β, w_T, w_I] (dimensionless), finite and ≥ 0, not all 0; the seed's
+        Fig. 2.11 uses [1, 1, 1].
     valid : array_like of bool or sequence of them, optional
         Mask of the sets to use (e.g. complementary stable); invalid sets get NaN.
 
@@ -587,15 +628,18 @@ def global_cost(
     Raises
     ------
     ParameterError
-        If ``weights`` is not three finite non-negative numbers, or no set is valid.
+        If ``weights`` is not three finite non-negative numbers with a positive sum, or no
+        set is valid.
     ShapeError
         If the costs or masks do not match.
     NonFiniteError
         If a valid cost is not finite.
     """
     w = np.asarray(weights, dtype=float)
-    if w.shape != (3,) or not np.all(np.isfinite(w)) or np.any(w < 0):
-        raise ParameterError(f"weights must be three finite numbers >= 0, got {weights!r}")
+    if w.shape != (3,) or not np.all(np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
+        raise ParameterError(
+            f"weights must be three finite numbers >= 0, not all 0, got {weights!r}"
+        )
     parts = [normalize_costs(c, valid) for c in (c_beta, c_t, c_i)]
     if isinstance(c_beta, list | tuple):
         return [w[0] * b + w[1] * t + w[2] * i for b, t, i in zip(*parts, strict=True)]

@@ -26,9 +26,16 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from compliant._validation import frequency_grid
-from compliant.controllers import Regulator
-from compliant.errors import ParameterError, ShapeError
+from compliant._validation import frequency_grid, nonnegative_integer, positive_frequencies
+from compliant.controllers import Regulator, as_regulator
+from compliant.errors import (
+    InputTypeError,
+    NonFiniteError,
+    ParameterError,
+    ShapeError,
+    UnstableModelError,
+    UnsupportedModelError,
+)
 from compliant.robots.elastic_joint import ElasticJointLinearization, ElasticJointRobot
 
 __all__ = ["AXES", "OuterLoop", "ReducedModel", "TwoPort", "TwoPortBasis"]
@@ -38,13 +45,29 @@ AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def _axis_index(axis: int | str) -> int:
+    """Index 0..5 of a Cartesian axis given by name or index (bools are refused)."""
     if isinstance(axis, str):
         if axis not in AXES:
-            raise ShapeError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
+            raise ParameterError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
         return AXES.index(axis)
+    if isinstance(axis, bool | np.bool_) or not isinstance(axis, int | np.integer):
+        raise ParameterError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
     if axis not in range(6):
-        raise ShapeError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
+        raise ParameterError(f"axis must be one of {AXES} or 0..5, got {axis!r}")
     return int(axis)
+
+
+def _positive_or_none(name: str, value: object, unit: str) -> float | None:
+    """``None``, or ``value`` as a finite positive float (bools refused)."""
+    if value is None:
+        return None
+    if isinstance(value, bool | np.bool_) or not isinstance(
+        value, int | float | np.integer | np.floating
+    ):
+        raise ParameterError(f"{name} must be a positive number ({unit}) or None, got {value!r}")
+    if not (np.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} must be positive and finite ({unit}), got {value!r}")
+    return float(value)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,13 +86,20 @@ class OuterLoop:
     Parameters
     ----------
     sample_time : float or None
-        Outer-loop period (s); ``None`` for the continuous loop of the seed.
+        Outer-loop period (s), > 0; ``None`` for the continuous loop of the seed.
     delay_samples : int
-        Computation delay in samples (sampled loop only).
+        Computation delay in samples (sampled loop only), an integer ≥ 0 (a float such as
+        1.5 or a bool is refused: the delay is a whole number of periods).
     force_filter_bandwidth : float or None
-        Bandwidth of the sensors' low-pass filters (rad/s); ``None`` for no filter.
+        Bandwidth of the sensors' low-pass filters (rad/s), > 0; ``None`` for no filter.
     pade_order : int
-        Order of the Padé approximation of the delay in :meth:`TwoPort.state_space`.
+        Order of the Padé approximation of the delay in :meth:`TwoPort.state_space`, an
+        integer ≥ 1.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is out of the ranges above or of the wrong kind.
     """
 
     sample_time: float | None = None
@@ -78,18 +108,16 @@ class OuterLoop:
     pade_order: int = 3
 
     def __post_init__(self) -> None:
-        if self.sample_time is not None and not (
-            np.isfinite(self.sample_time) and self.sample_time > 0
+        for name, value in (
+            ("sample_time", _positive_or_none("sample_time", self.sample_time, "s")),
+            ("delay_samples", nonnegative_integer("delay_samples", self.delay_samples)),
+            (
+                "force_filter_bandwidth",
+                _positive_or_none("force_filter_bandwidth", self.force_filter_bandwidth, "rad/s"),
+            ),
+            ("pade_order", nonnegative_integer("pade_order", self.pade_order, minimum=1)),
         ):
-            raise ParameterError(f"sample_time must be positive, got {self.sample_time}")
-        if self.delay_samples < 0:
-            raise ParameterError("delay_samples must be non-negative")
-        if self.force_filter_bandwidth is not None and not (
-            np.isfinite(self.force_filter_bandwidth) and self.force_filter_bandwidth > 0
-        ):
-            raise ParameterError("force_filter_bandwidth must be positive")
-        if self.pade_order < 1:
-            raise ParameterError("pade_order must be at least 1")
+            object.__setattr__(self, name, value)
 
     @property
     def delay(self) -> float:
@@ -99,7 +127,13 @@ class OuterLoop:
         return (self.delay_samples + 1) * self.sample_time
 
     def path_response(self, omega: ArrayLike) -> NDArray:
-        """Delay and filter factor of the regulator path at s = jω, shape (n_omega,)."""
+        """Delay and filter factor of the regulator path at s = jω, shape (n_omega,).
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_omega,)
+            Non-negative frequencies (rad/s).
+        """
         s = 1j * frequency_grid(omega)
         out = np.exp(-s * self.delay)
         if self.force_filter_bandwidth is not None:
@@ -107,7 +141,15 @@ class OuterLoop:
         return out
 
     def regulator_response(self, regulator: Regulator, omega: ArrayLike) -> NDArray:
-        """The regulator's response as run by this loop, shape (*batch, n_omega)."""
+        """The regulator's response as run by this loop, shape (*batch, n_omega).
+
+        Parameters
+        ----------
+        regulator : Regulator
+            Continuous regulator (Tustin-discretized here for a sampled loop).
+        omega : array_like, shape (n_omega,)
+            Non-negative frequencies (rad/s).
+        """
         if self.sample_time is None:
             return regulator.frequency_response(omega)
         return regulator.discrete_frequency_response(omega, self.sample_time)
@@ -207,9 +249,11 @@ class TwoPort:
     ----------
     linearization : ElasticJointLinearization
         The robot at the configuration.
-    regulator_o, regulator_e : Regulator
-        Operator and environment regulators G_o, G_e, applied to each Cartesian axis; their
-        parameters may be arrays (a whole grid at once).
+    regulator_o, regulator_e : Regulator, control.TransferFunction or control.StateSpace
+        Operator and environment regulators G_o, G_e (force in N, velocity out in m/s),
+        applied to each Cartesian axis; a regulator's parameters may be arrays (a whole grid
+        at once). A continuous-time SISO python-control system is wrapped as a
+        :class:`~compliant.controllers.RationalRegulator` and stored as such.
     outer_loop : OuterLoop
         Continuous (seed) or sampled outer loop.
     variant : {"physical", "seed"}
@@ -217,6 +261,17 @@ class TwoPort:
         q_tot = q_o + q_e and V = J q_tot, kept for comparison (ERRATA item 2).
     include_gravity_stiffness : bool
         Add ∂g/∂q to A₂ (the seed assumes it compensated).
+
+    Raises
+    ------
+    InputTypeError
+        If a regulator is neither a :class:`~compliant.controllers.Regulator` nor a
+        python-control system (e.g. a bare float), ``linearization`` or ``outer_loop`` is
+        of the wrong type, or ``include_gravity_stiffness`` is not a bool.
+    ParameterError
+        If ``variant`` is not "physical" or "seed".
+    ShapeError
+        If the regulators' parameter grids do not broadcast together.
     """
 
     linearization: ElasticJointLinearization
@@ -227,8 +282,26 @@ class TwoPort:
     include_gravity_stiffness: bool = False
 
     def __post_init__(self) -> None:
-        if self.variant not in ("physical", "seed"):
-            raise ShapeError(f"variant must be 'physical' or 'seed', got {self.variant!r}")
+        if not isinstance(self.linearization, ElasticJointLinearization):
+            raise InputTypeError(
+                "linearization must be an ElasticJointLinearization (robot.linearize(q)), got "
+                f"{type(self.linearization).__name__}"
+            )
+        for name in ("regulator_o", "regulator_e"):
+            object.__setattr__(self, name, as_regulator(getattr(self, name), name))
+        if not isinstance(self.outer_loop, OuterLoop):
+            raise InputTypeError(
+                f"outer_loop must be an OuterLoop, got {type(self.outer_loop).__name__} "
+                f"{self.outer_loop!r}"
+            )
+        if not isinstance(self.variant, str) or self.variant not in ("physical", "seed"):
+            raise ParameterError(f"variant must be 'physical' or 'seed', got {self.variant!r}")
+        gravity = self.include_gravity_stiffness
+        if not isinstance(gravity, bool | np.bool_):
+            raise InputTypeError(
+                f"include_gravity_stiffness must be a bool, got {type(gravity).__name__} "
+                f"{gravity!r}"
+            )
         try:
             np.broadcast_shapes(self.regulator_o.batch_shape, self.regulator_e.batch_shape)
         except ValueError:
@@ -243,8 +316,8 @@ class TwoPort:
         robot: ElasticJointRobot,
         q: ArrayLike,
         *,
-        regulator_o: Regulator,
-        regulator_e: Regulator | None = None,
+        regulator_o: Regulator | control.TransferFunction | control.StateSpace,
+        regulator_e: Regulator | control.TransferFunction | control.StateSpace | None = None,
         amplification: float = 5.0,
         outer_loop: OuterLoop | None = None,
         variant: Literal["physical", "seed"] = "physical",
@@ -257,22 +330,42 @@ class TwoPort:
         robot : ElasticJointRobot
         q : array_like, shape (n,)
             Configuration within the joint limits (rad).
-        regulator_o : Regulator
-            Operator regulator G_o (β_o = 1 in its gain).
-        regulator_e : Regulator, optional
+        regulator_o : Regulator, control.TransferFunction or control.StateSpace
+            Operator regulator G_o (β_o = 1 in its gain); a python-control system is wrapped
+            as for the class.
+        regulator_e : Regulator, control.TransferFunction or control.StateSpace, optional
             Environment regulator; by default ``regulator_o.scaled(1 / amplification)``
             (β_e = β_o / amplification, §2.5.2).
         amplification : float
-            Force amplification β_o/β_e used for the default ``regulator_e``.
+            Force amplification β_o/β_e (dimensionless), > 0, used for the default
+            ``regulator_e``.
         outer_loop : OuterLoop, optional
             Continuous by default.
         variant, include_gravity_stiffness
             As for the class.
+
+        Raises
+        ------
+        InputTypeError
+            If a regulator is neither a Regulator nor a python-control system.
+        ParameterError
+            If ``amplification`` is not a finite positive number.
         """
+        regulator_o = as_regulator(regulator_o, "regulator_o")
         if regulator_e is None:
+            if isinstance(amplification, bool) or not isinstance(
+                amplification, int | float | np.integer | np.floating
+            ):
+                raise ParameterError(
+                    f"amplification must be a positive number, got {amplification!r}"
+                )
             if not (np.isfinite(amplification) and amplification > 0):
-                raise ParameterError(f"amplification must be positive, got {amplification}")
+                raise ParameterError(
+                    f"amplification must be positive and finite, got {amplification!r}"
+                )
             regulator_e = regulator_o.scaled(1.0 / amplification)
+        else:
+            regulator_e = as_regulator(regulator_e, "regulator_e")
         return cls(
             linearization=robot.linearize(q),
             regulator_o=regulator_o,
@@ -314,9 +407,7 @@ class TwoPort:
         omega : array_like, shape (n_omega,)
             Frequencies (rad/s), positive.
         """
-        w = frequency_grid(omega)
-        if np.any(w == 0):
-            raise ShapeError("omega must be positive (the seed variant has a pole at s = 0)")
+        w = positive_frequencies(omega, "the seed variant has a pole at s = 0")
         s = 1j * w
         A1, A2, A3, A4 = self._polynomial_blocks(s)
         J = self._stacked_jacobian
@@ -402,6 +493,10 @@ class TwoPort:
         ndarray, shape (*batch, k, 2, 2)
         """
         w = np.asarray(omega, dtype=float)
+        if not np.all(np.isfinite(w)):
+            raise NonFiniteError("omega has non-finite entries")
+        if np.any(w <= 0):
+            raise ParameterError(f"omega must be positive (rad/s), got minimum {w.min()!r}")
         unique, inverse = np.unique(w, return_inverse=True)
         b = self.basis(unique)
         k = _axis_index(axis)
@@ -462,7 +557,9 @@ class TwoPort:
     def _state_space(self, ports: list[int]) -> control.StateSpace:
         """Y(s) restricted to the port channels ``ports`` (indices into the 12 channels)."""
         if self.variant != "physical":
-            raise ShapeError("state_space is available for the physical variant only")
+            raise UnsupportedModelError(
+                f"state_space is available for the physical variant only, got {self.variant!r}"
+            )
         for name, reg in (("regulator_o", self.regulator_o), ("regulator_e", self.regulator_e)):
             if reg.batch_shape != ():
                 raise ShapeError(
@@ -518,7 +615,9 @@ class TwoPort:
         C : ndarray, shape (*batch, 2, N)
         """
         if self.variant != "physical":
-            raise ShapeError("realizations are available for the physical variant only")
+            raise UnsupportedModelError(
+                f"realizations are available for the physical variant only, got {self.variant!r}"
+            )
         k = _axis_index(axis)
         ports = [k, 6 + k]
         n = self.linearization.n
@@ -553,7 +652,7 @@ class TwoPort:
         return A, B, C
 
     def step_response_eo(
-        self, axis: int | str = "z", tau: float = 1.0, n_samples: int = 1001
+        self, axis: int | str, tau: float = 1.0, n_samples: int = 1001
     ) -> tuple[NDArray, NDArray, NDArray]:
         """Step response of Y_eo (operator force → environment-port velocity) per parameter set.
 
@@ -564,11 +663,12 @@ class TwoPort:
         Parameters
         ----------
         axis : int or str
-            Cartesian axis, "z" by default.
+            Cartesian axis, "x", "y", "z", "rx", "ry" or "rz" (no default: the 12-port is
+            reduced to the axis named).
         tau : float
-            Time horizon (s), the seed's τ = 1 s (eq. 2.25).
+            Time horizon (s), > 0, the seed's τ = 1 s (eq. 2.25).
         n_samples : int
-            Uniform time samples on [0, τ].
+            Uniform time samples on [0, τ], an integer ≥ 2.
 
         Returns
         -------
@@ -579,8 +679,13 @@ class TwoPort:
             Y_eo(0), the steady-state value the ITAE error is measured against.
         """
         if self.variant != "physical":
-            raise ShapeError("time responses are available for the physical variant only")
+            raise UnsupportedModelError(
+                f"time responses are available for the physical variant only, got {self.variant!r}"
+            )
         k = _axis_index(axis)
+        if _positive_or_none("tau", tau, "s") is None:
+            raise ParameterError("tau must be a positive time (s), got None")
+        n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
         n = self.linearization.n
         t = np.linspace(0.0, tau, n_samples)
         mech = self._mechanical_state_space()[[6 + k], :]
@@ -622,17 +727,33 @@ class TwoPort:
         axis : int or str
             "x", "y", "z", "rx", "ry" or "rz".
         threshold : float
-            Absolute Hankel-singular-value threshold (the seed's 1e-7).
+            Absolute Hankel-singular-value threshold (the seed's 1e-7), > 0.
         omega : array_like, optional
-            Grid for the error check (rad/s); the seed's 200 points by default.
+            Grid for the error check (rad/s), non-negative; the seed's 200 points by default.
+
+        Raises
+        ------
+        UnstableModelError
+            If the axis model has a pole with Re s ≥ 0 (balanced truncation needs an
+            asymptotically stable model; e.g. ``include_gravity_stiffness=True`` keeps θ_d
+            as a state, a pole at s = 0).
+        ParameterError
+            If ``threshold`` is not positive or ``omega`` has a negative entry.
         """
+        if _positive_or_none("threshold", threshold, "m/(N·s)") is None:
+            raise ParameterError("threshold must be a positive number, got None")
+        w = np.logspace(-2, 2, 200) if omega is None else frequency_grid(omega)
         full = self.axis_state_space(axis)
-        if np.any(full.poles().real >= 0):
-            raise ShapeError("balanced reduction needs a stable model; this axis model is not")
+        poles = full.poles()
+        if np.any(poles.real >= 0):
+            bad = poles[poles.real >= 0]
+            raise UnstableModelError(
+                f"balanced reduction needs an asymptotically stable model, but the {axis!r} "
+                f"axis model has {bad.size} poles with Re s >= 0: {np.round(bad, 6).tolist()}"
+            )
         hsv = np.asarray(control.hsvd(full))
         keep = int(np.sum(hsv >= threshold))
         reduced = full if keep == full.nstates else control.balred(full, keep, method="matchdc")
-        w = np.logspace(-2, 2, 200) if omega is None else frequency_grid(omega)
         fr_full = np.moveaxis(full.frequency_response(w).complex, -1, 0)
         fr_red = np.moveaxis(reduced.frequency_response(w).complex, -1, 0)
         err = np.linalg.norm(fr_red - fr_full, ord=2, axis=(1, 2)) / np.linalg.norm(

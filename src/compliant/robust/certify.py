@@ -1,0 +1,500 @@
+"""Certified frequency search: the exact margin over the whole frequency axis, not a grid.
+
+The exact zero test (:mod:`compliant.robust.exact`) decides one frequency at a time. Between
+two samples the critical frequency can be missed, and a margin found on a grid is then
+optimistic. This module closes the gap by interval arithmetic on a modal form of the
+two-port (``docs/robust.md``, "Certified search"):
+
+- over a frequency interval I = [ω₁, ω₂] with centre ω_c, every entry of Y(jω) stays within a
+  certified radius of Y(jω_c): with Y(s) = Σᵢ Rᵢ/(s − λᵢ),
+  |Y(jω) − Y(jω_c)| ≤ Σᵢ |Rᵢ| |ω − ω_c| / (dist(λᵢ, jI) |jω_c − λᵢ|);
+- the impedances' value sets over I and the κ-box lie in one hull rectangle (the real part is
+  c, the imaginary part m ω − k/ω, bounded in closed form);
+- a zero of f = 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e anywhere on I then implies a zero of
+  the centre's f perturbed in its constant term by at most ρ, which moves Z_e = N(Z_o) by at
+  most ρ / min |Y_ee + det(Y) Z_o|: the exact rectangle test on the enlarged rectangles
+  excludes the whole interval.
+
+Intervals that cannot be excluded at the current threshold are bisected and their midpoints
+evaluated exactly, which may lower the threshold; the search ends when every interval of
+[ω_min, ∞) is excluded. The frequency ∞ is covered by the form s·Y(s), Z(s)/s, which stays
+bounded there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from compliant.robust.exact import disks_may_meet, zero_in_rectangles
+from compliant.uncertainty import UncertainImpedance
+
+__all__ = ["CertifiedSearch", "ModalForm", "certified_minimum", "hull_rectangle"]
+
+#: Rounding safety factor applied to the measured accuracy of the modal form.
+ACCURACY_SAFETY = 10.0
+#: Relative width below which an interval is not split further (floating-point resolution).
+MIN_RELATIVE_WIDTH = 1e-12
+#: Maximum number of bisection levels of the certified search.
+MAX_LEVELS = 80
+#: Open intervals per two-port beyond which its certification gap is widened tenfold.
+INTERVAL_BUDGET = 200
+#: Widest certification gap: past it a two-port is left uncertified.
+MAX_GAP = 0.1
+#: Relative floor of rectangle half-widths (as in the per-frequency search).
+WIDTH_FLOOR = 1e-10
+#: Intervals processed per block (bounds the memory of the modal sums).
+BLOCK = 60_000
+
+
+@dataclass(frozen=True)
+class ModalForm:
+    """Y(s) = Σᵢ Rᵢ/(s − λᵢ) for a batch of strictly proper 2×2 realizations.
+
+    Attributes
+    ----------
+    poles : ndarray, shape (P, N), complex
+        λᵢ, the eigenvalues of A.
+    residues : ndarray, shape (P, N, 2, 2), complex
+        Rᵢ = (C vᵢ)(wᵢᵀ B) from the eigendecomposition A = V Λ V⁻¹.
+    feedthrough : ndarray, shape (P, 2, 2)
+        C B, the limit of s Y(s) as s → ∞.
+    accuracy : ndarray, shape (P,)
+        Bound on |Y(jω) − Σᵢ Rᵢ/(jω − λᵢ)| entrywise: the modal form's disagreement with the
+        model's own response on the check grid, times :data:`ACCURACY_SAFETY`.
+    """
+
+    poles: NDArray
+    residues: NDArray
+    feedthrough: NDArray
+    accuracy: NDArray
+
+    @classmethod
+    def from_realization(
+        cls, A: NDArray, B: NDArray, C: NDArray, omega: NDArray, Y: NDArray
+    ) -> ModalForm:
+        """Modal form of (A, B, C), checked against the model's response Y on ``omega``.
+
+        Parameters
+        ----------
+        A, B, C : ndarray, shapes (P, N, N), (P, N, 2), (P, 2, N)
+        omega : ndarray, shape (n_omega,)
+            Check frequencies (rad/s).
+        Y : ndarray, shape (P, n_omega, 2, 2)
+            The model's response at ``omega``.
+        """
+        lam, V = np.linalg.eig(A)
+        WB = np.linalg.solve(V, B.astype(complex))
+        CV = C @ V
+        R = CV.transpose(0, 2, 1)[..., :, None] * WB[..., :, None, :]
+        form = cls(lam, R, C @ B, np.zeros(A.shape[0]))
+        miss = np.abs(form.response(np.broadcast_to(omega, (A.shape[0], omega.size))) - Y)
+        scale = np.abs(Y).max(axis=(1, 2, 3))
+        acc = ACCURACY_SAFETY * miss.max(axis=(1, 2, 3)) + 1e-13 * scale
+        return cls(lam, R, C @ B, acc)
+
+    def subset(self, index: NDArray) -> ModalForm:
+        """The forms of the two-ports ``index``."""
+        return ModalForm(
+            self.poles[index], self.residues[index], self.feedthrough[index], self.accuracy[index]
+        )
+
+    def response(self, omega: NDArray) -> NDArray:
+        """Σᵢ Rᵢ/(jω − λᵢ) at ω of shape (P, k); returns (P, k, 2, 2)."""
+        weight = 1.0 / (1j * omega[..., None] - self.poles[:, None, :])
+        return np.einsum("pkn,pnij->pkij", weight, self.residues)
+
+    def at(self, p: NDArray, omega: NDArray) -> NDArray:
+        """Y(jω) of two-ports ``p`` at frequencies ``omega`` (both shape (n,)); (n, 2, 2)."""
+        weight = 1.0 / (1j * omega[:, None] - self.poles[p])
+        return np.einsum("kn,knij->kij", weight, self.residues[p])
+
+    def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
+        """Centre value and entrywise radius of Y(jω) over ω ∈ [lo, hi], per interval.
+
+        With a = jω_c − λ and δ = ω − ω_c, 1/(jω − λ) = 1/a − jδ/a² − δ²/a³ + (jδ)³/(a³(jω − λ)),
+        so Y(jω) − Y(jω_c) = −jδ Y₁ − δ² Y₂ + r with Y₁ = Σ Rᵢ/aᵢ², Y₂ = Σ Rᵢ/aᵢ³ (summed
+        before taking moduli: the modes' cancellations are kept) and
+        |r| ≤ h³ Σ |Rᵢ| / (|aᵢ|³ dist(λᵢ, jI)), h the half-width.
+
+        Parameters
+        ----------
+        lo, hi : ndarray, shape (n,)
+            Interval ends (rad/s), 0 < lo < hi < ∞.
+        p : ndarray of int, shape (n,)
+            Two-port of each interval.
+
+        Returns
+        -------
+        centre : ndarray, shape (n, 2, 2), complex
+            Y(jω_c) at ω_c = (lo + hi)/2.
+        radius : ndarray, shape (n, 2, 2)
+            Bound on |Y(jω) − Y(jω_c)| entrywise over the interval.
+        """
+        lam = self.poles[p][:, None, :]
+        R = self.residues[p].reshape(p.size, -1, 4)
+        centre, radius = _interval_sums(lam, R, lo[:, None, None], hi[:, None, None])
+        acc = 2.0 * self.accuracy[p][:, None, None]
+        return centre.reshape(-1, 2, 2), radius.reshape(-1, 2, 2) + acc
+
+    def grid_interval(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
+        """As :meth:`interval` for the same intervals on every two-port; (P, n, 2, 2)."""
+        P = self.poles.shape[0]
+        lam = self.poles[:, None, :]
+        R = self.residues.reshape(P, -1, 4)
+        centre, radius = _interval_sums(lam, R, lo[None, :, None], hi[None, :, None])
+        acc = 2.0 * self.accuracy[:, None, None, None]
+        return centre.reshape(P, -1, 2, 2), radius.reshape(P, -1, 2, 2) + acc
+
+    def tail(self, lo: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
+        """Value at s = ∞ and radius of s·Y(s) over s = jω, ω ∈ [Ω, ∞).
+
+        s Y(s) = C B + Σᵢ λᵢ Rᵢ/(s − λᵢ) = C B + (C A B)/s + Σᵢ λᵢ² Rᵢ/(s (s − λᵢ)), so
+        |s Y(s) − C B| ≤ |C A B|/Ω + Σᵢ |λᵢ|² |Rᵢ| / (Ω dᵢ), dᵢ = min_{ω ≥ Ω} |jω − λᵢ|.
+        """
+        lam = self.poles[p]
+        R = self.residues[p]
+        cab = np.abs(np.einsum("kn,knij->kij", lam + 0j, R))
+        above = np.maximum(lam.imag, lo[:, None])  # the closest ω ≥ Ω to Im λ
+        d = np.hypot(lam.real, above - lam.imag)
+        rest = np.einsum("kn,knij->kij", np.abs(lam) ** 2 / d, np.abs(R))
+        mismatch = np.abs(self.feedthrough[p] - R.sum(axis=1))
+        radius = (cab + rest) / lo[:, None, None] + mismatch
+        return self.feedthrough[p].astype(complex), radius + 2.0 * (self.accuracy[p] * lo)[
+            :, None, None
+        ]
+
+
+def _interval_sums(lam: NDArray, R: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
+    """Centre and radius sums of :meth:`ModalForm.interval` as batched matrix products.
+
+    ``lam`` (B, 1, N), ``R`` (B, N, 4), ``lo``/``hi`` broadcasting to (B, n, 1).
+    """
+    wc = 0.5 * (lo + hi)
+    h = 0.5 * (hi - lo)
+    inv = 1.0 / (1j * wc - lam)
+    inv2 = inv * inv
+    centre = inv @ R
+    first = np.abs(inv2 @ R)
+    second = np.abs((inv2 * inv) @ R)
+    gap = np.maximum(np.maximum(lo - lam.imag, lam.imag - hi), 0.0)
+    mod = np.abs(inv)
+    rest = ((mod * mod * mod) / np.hypot(lam.real, gap)) @ np.abs(R)
+    return centre, h * first + h * h * second + h * h * h * rest
+
+
+def hull_rectangle(
+    imp: UncertainImpedance, kappa: NDArray, lo: NDArray, hi: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """A rectangle holding Z(jω) for every ω ∈ [lo, hi] and every parameter of the κ-box.
+
+    Re Z = c and Im Z = m ω − k/ω (m > 0 inside the box). For fixed (m, k) the imaginary
+    part is increasing in ω when k ≥ 0 and convex when k < 0, so its extremes over the
+    interval are at the ends or at ω = √(−k/m).
+
+    Parameters
+    ----------
+    imp : UncertainImpedance
+    kappa : ndarray, shape (n,)
+        Box scales, below the mass limit.
+    lo, hi : ndarray, shape (n,)
+        Interval ends (rad/s), 0 < lo ≤ hi.
+
+    Returns
+    -------
+    centre : ndarray, complex; a, b : ndarray
+        Centre and real/imaginary half-widths.
+    """
+    (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
+    m_lo, m_hi = mn - kappa * md, mn + kappa * md
+    k_lo, k_hi = kn - kappa * kd, kn + kappa * kd
+    with np.errstate(invalid="ignore", divide="ignore"):
+        turn = np.clip(np.sqrt(np.maximum(-k_hi, 0.0) / m_lo), lo, hi)
+    low_at = np.where(k_hi >= 0, lo, turn)
+    im_lo = m_lo * low_at - k_hi / low_at
+    im_hi = np.maximum(m_hi * hi - k_lo / hi, m_hi * lo - k_lo / lo)
+    centre = cn + 0.5j * (im_lo + im_hi)
+    return _floored(centre, kappa * cd + 0 * lo, 0.5 * (im_hi - im_lo))
+
+
+def tail_rectangle(
+    imp: UncertainImpedance, kappa: NDArray, lo: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """A rectangle holding Z(jω)/(jω) = (m − k/ω²) − j c/ω for ω ≥ lo over the κ-box."""
+    (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
+    m_lo, m_hi = mn - kappa * md, mn + kappa * md
+    k_lo, k_hi = kn - kappa * kd, kn + kappa * kd
+    c_lo, c_hi = cn - kappa * cd, cn + kappa * cd
+    re_lo = m_lo - np.maximum(k_hi, 0.0) / lo**2
+    re_hi = m_hi - np.minimum(k_lo, 0.0) / lo**2
+    im_lo = -np.maximum(c_hi, 0.0) / lo
+    im_hi = -np.minimum(c_lo, 0.0) / lo
+    centre = 0.5 * (re_lo + re_hi) + 0.5j * (im_lo + im_hi)
+    return _floored(centre, 0.5 * (re_hi - re_lo), 0.5 * (im_hi - im_lo))
+
+
+def _floored(centre: NDArray, a: NDArray, b: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    floor = WIDTH_FLOOR * np.abs(centre)
+    return centre, np.maximum(a, floor), np.maximum(b, floor)
+
+
+def _distance(point: NDArray, rect: tuple[NDArray, NDArray, NDArray]) -> NDArray:
+    centre, a, b = rect
+    d = point - centre
+    with np.errstate(invalid="ignore"):
+        return np.hypot(np.maximum(np.abs(d.real) - a, 0.0), np.maximum(np.abs(d.imag) - b, 0.0))
+
+
+def _min_modulus(y: NDArray, d: NDArray, rect: tuple[NDArray, NDArray, NDArray]) -> NDArray:
+    """min |y + d z| over z in the rectangle: |d| times the distance of −y/d to it."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        exact = np.abs(d) * _distance(-y / d, rect)
+    return np.where(d != 0, np.nan_to_num(exact, nan=0.0), np.abs(y)) * (1.0 - 1e-12)
+
+
+def _zero_possible(y1, y2, y3, ro, re) -> NDArray:
+    args = np.broadcast_arrays(y1, y2, y3, *ro, *re)
+    out = np.zeros(args[0].shape, dtype=bool)
+    maybe = np.flatnonzero(disks_may_meet(*args))
+    if maybe.size:
+        out.flat[maybe] = zero_in_rectangles(*(x.ravel()[maybe] for x in args))
+    return out
+
+
+def excluded(
+    centre: NDArray, radius: NDArray, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]
+) -> NDArray:
+    """Whether f = 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e ≠ 0 for every Y and Z allowed.
+
+    Y lies entrywise within ``radius`` of ``centre``; Z_o, Z_e lie in the rectangles ``ro``
+    and ``re``. A zero implies |f(centre, Z)| ≤ ρ with
+    ρ = r_oo |Z_o| + r_ee |Z_e| + r_det |Z_o||Z_e|, hence
+    N(Z_o) = −(1 + Y_oo Z_o)/(Y_ee + det Y Z_o) within ρ/|β| of R_e, β = Y_ee + det Y Z_o
+    (and symmetrically). Where |β| < β₀, |f| ≥ |1 + Y_oo z*| − |Y_oo| β₀/|det Y| − β₀ max|Z_e|
+    with z* the pole of N; β₀ is chosen so that this exceeds ρ, and elsewhere R_e is enlarged
+    by ρ/max(β₀, min |β|). If either enlarged exact test finds no zero, there is none.
+
+    Parameters
+    ----------
+    centre : ndarray, shape (n, 2, 2), complex
+    radius : ndarray, shape (n, 2, 2)
+    ro, re : tuple of ndarray
+        (centre, a, b) of the operator's and the environment's rectangles, shape (n,).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    y1, y2 = centre[:, 0, 0], centre[:, 1, 1]
+    y3 = y1 * y2 - centre[:, 0, 1] * centre[:, 1, 0]
+    r = radius
+    a = np.abs(centre)
+    r_det = (
+        r[:, 0, 0] * a[:, 1, 1]
+        + a[:, 0, 0] * r[:, 1, 1]
+        + r[:, 0, 0] * r[:, 1, 1]
+        + r[:, 0, 1] * a[:, 1, 0]
+        + a[:, 0, 1] * r[:, 1, 0]
+        + r[:, 0, 1] * r[:, 1, 0]
+    )
+    reach_o = np.abs(ro[0]) + np.hypot(ro[1], ro[2])
+    reach_e = np.abs(re[0]) + np.hypot(re[1], re[2])
+    rho = r[:, 0, 0] * reach_o + r[:, 1, 1] * reach_e + r_det * reach_o * reach_e
+    out = np.zeros(y1.shape, dtype=bool)
+    for swap in (False, True):
+        # Enlarge the second rectangle by ρ / min over the first of |y_second + det z|.
+        first, second = (re, ro) if swap else (ro, re)
+        ya, yb = (y2, y1) if swap else (y1, y2)
+        g = _min_modulus(yb, y3, first)
+        # Near the pole z* = −y_b/det of the Möbius map, |f| ≥ |1 + y_a z| − |β||Z| stays
+        # large: where |β| < β₀ that alone exceeds ρ, so only |β| ≥ β₀ needs the enlargement.
+        reach = np.abs(second[0]) + np.hypot(second[1], second[2])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            pole_value = np.abs(1.0 + ya * (-yb / y3))
+            beta0 = 0.5 * (pole_value - rho) / (np.abs(ya) / np.abs(y3) + reach)
+            beta0 = np.where((y3 != 0) & np.isfinite(beta0) & (beta0 > 0), beta0, 0.0)
+            g = np.maximum(g, beta0)
+            grow = np.where(g > 0, rho / g, np.inf)
+        todo = np.flatnonzero(~out & np.isfinite(grow))
+        if not todo.size:
+            continue
+        wide = (second[0][todo], second[1][todo] + grow[todo], second[2][todo] + grow[todo])
+        zero = _zero_possible(ya[todo], yb[todo], y3[todo], tuple(x[todo] for x in first), wide)
+        out[todo[~zero]] = True
+    return out
+
+
+@dataclass(frozen=True)
+class CertifiedSearch:
+    """Outcome of :func:`certified_minimum` per two-port (arrays of shape (P,)).
+
+    Attributes
+    ----------
+    upper : ndarray
+        Smallest κ with a verified zero found (or the starting bound).
+    frequency : ndarray
+        Where ``upper`` was found (rad/s; NaN when the starting bound was not improved).
+    lower : ndarray
+        (1 − gap)·upper: no zero exists below it at any frequency of [grid[0], ∞) (where
+        ``certified``).
+    certified : ndarray of bool
+        Every interval of [grid[0], ∞) was excluded at ``lower``.
+    intervals : ndarray of int
+        Number of intervals examined per two-port (a measure of the work).
+    """
+
+    upper: NDArray
+    lower: NDArray
+    frequency: NDArray
+    certified: NDArray
+    intervals: NDArray
+
+
+def certified_minimum(
+    form: ModalForm,
+    grid: NDArray,
+    start: NDArray,
+    evaluate: object,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    tol: float | NDArray,
+    stop_below: float | None = None,
+    widen: bool = True,
+) -> CertifiedSearch:
+    """Branch and bound on frequency intervals until no zero can lie below (1 − tol)·upper.
+
+    Parameters
+    ----------
+    form : ModalForm
+        Modal forms of the P two-ports.
+    grid : ndarray, shape (n_omega,)
+        Sorted positive frequencies already evaluated exactly (rad/s); their intervals and the
+        tail [grid[-1], ∞) are the first intervals: the search covers [grid[0], ∞).
+    start : ndarray, shape (P,)
+        Upper bound of the margin so far (from the grid, s = 0, ∞ and the mass cap).
+    evaluate : callable
+        ``evaluate(p, omega, best) -> (lo, hi)``: exact brackets of κ(ω) at frequencies
+        ``omega`` of two-ports ``p``, pruned against the running minima ``best``.
+    operator, environment : UncertainImpedance
+    tol : float or ndarray, shape (P,)
+        Relative gap between the certified threshold and ``upper``. Where κ(ω) stays within
+        the gap of the threshold over a whole band (a margin pinned at the mass cap), the
+        intervals multiply; past :data:`INTERVAL_BUDGET` open intervals a two-port's gap is
+        widened tenfold (up to :data:`MAX_GAP`), which keeps the bound rigorous, only wider.
+    widen : bool
+        Widen the gap of two-ports whose intervals multiply (see ``tol``); a classification
+        at a fixed threshold does not.
+    stop_below : float, optional
+        Stop searching a two-port once ``upper`` falls below this value (a classification
+        needs no more); its ``certified`` is then False.
+    """
+    P = start.size
+    upper = np.asarray(start, dtype=float).copy()
+    where = np.full(P, np.nan)
+    unresolved = np.zeros(P, dtype=bool)
+    count = np.zeros(P, dtype=int)
+    gap = np.broadcast_to(np.asarray(tol, dtype=float), (P,)).copy()
+    lo = np.tile(grid[:-1], P)
+    hi = np.tile(grid[1:], P)
+    p = np.repeat(np.arange(P), grid.size - 1)
+    tail_p = np.arange(P)
+    tail_lo = np.full(P, grid[-1])
+    for level in range(MAX_LEVELS):
+        if not (lo.size or tail_p.size):
+            break
+        if stop_below is not None:
+            done = upper < stop_below
+            unresolved |= done
+            lo, hi, p = lo[~done[p]], hi[~done[p]], p[~done[p]]
+            tail_lo, tail_p = tail_lo[~done[tail_p]], tail_p[~done[tail_p]]
+        np.add.at(count, p, 1)
+        np.add.at(count, tail_p, 1)
+        open_count = np.bincount(p, minlength=P) + np.bincount(tail_p, minlength=P)
+        if widen:
+            gap = np.where(open_count > max(INTERVAL_BUDGET, grid.size), gap * 10.0, gap)
+        over = gap > MAX_GAP
+        unresolved |= over
+        lo, hi, p = lo[~over[p]], hi[~over[p]], p[~over[p]]
+        tail_lo, tail_p = tail_lo[~over[tail_p]], tail_p[~over[tail_p]]
+        threshold = upper * (1.0 - gap)
+        if level == 0:
+            keep = ~_excluded_grid(form, grid, threshold, operator, environment).ravel()
+        else:
+            keep = ~_excluded_intervals(form, lo, hi, p, threshold, operator, environment)
+        lo, hi, p = lo[keep], hi[keep], p[keep]
+        keep_t = ~_excluded_tail(form, tail_lo, tail_p, threshold, operator, environment)
+        tail_lo, tail_p = tail_lo[keep_t], tail_p[keep_t]
+        narrow = hi <= lo * (1.0 + MIN_RELATIVE_WIDTH)
+        unresolved[p[narrow]] = True
+        lo, hi, p = lo[~narrow], hi[~narrow], p[~narrow]
+        # Split: regular intervals at the geometric mean, the tail at 4Ω.
+        mid = np.sqrt(lo * hi)
+        new_tail = 4.0 * tail_lo
+        points = np.concatenate([mid, new_tail])
+        owner = np.concatenate([p, tail_p])
+        if points.size:
+            _, k_hi = evaluate(owner, points, upper)
+            k_hi = np.where(np.isfinite(k_hi), k_hi, np.inf)
+            best = np.full(P, np.inf)
+            np.minimum.at(best, owner, k_hi)
+            hit = (k_hi == best[owner]) & (k_hi < upper[owner])
+            where[owner[hit]] = points[hit]
+            upper = np.minimum(upper, best)
+        lo, hi, p = (
+            np.concatenate([lo, mid, tail_lo]),
+            np.concatenate([mid, hi, new_tail]),
+            np.concatenate([p, p, tail_p]),
+        )
+        tail_lo = new_tail
+    else:
+        unresolved[p] = True
+        unresolved[tail_p] = True
+    return CertifiedSearch(
+        upper=upper,
+        lower=upper * (1.0 - np.minimum(gap, MAX_GAP)),
+        frequency=where,
+        certified=~unresolved,
+        intervals=count,
+    )
+
+
+def _excluded_grid(form, grid, threshold, operator, environment) -> NDArray:
+    """Exclusion of every grid interval of every two-port, shape (P, n_omega − 1)."""
+    P, n = form.poles.shape[0], grid.size - 1
+    out = np.zeros((P, n), dtype=bool)
+    rows = max(1, BLOCK // n)
+    for start in range(0, P, rows):
+        sl = slice(start, start + rows)
+        sub = form.subset(np.arange(P)[sl])
+        centre, radius = sub.grid_interval(grid[:-1], grid[1:])
+        k = centre.shape[0]
+        kappa = np.repeat(threshold[sl], n)
+        lo, hi = np.tile(grid[:-1], k), np.tile(grid[1:], k)
+        ro = hull_rectangle(operator, kappa, lo, hi)
+        re = hull_rectangle(environment, kappa, lo, hi)
+        out[sl] = excluded(centre.reshape(-1, 2, 2), radius.reshape(-1, 2, 2), ro, re).reshape(k, n)
+    return out
+
+
+def _excluded_intervals(form, lo, hi, p, threshold, operator, environment) -> NDArray:
+    out = np.zeros(lo.size, dtype=bool)
+    for start in range(0, lo.size, BLOCK):
+        sl = slice(start, start + BLOCK)
+        kappa = threshold[p[sl]]
+        centre, radius = form.interval(lo[sl], hi[sl], p[sl])
+        ro = hull_rectangle(operator, kappa, lo[sl], hi[sl])
+        re = hull_rectangle(environment, kappa, lo[sl], hi[sl])
+        out[sl] = excluded(centre, radius, ro, re)
+    return out
+
+
+def _excluded_tail(form, lo, p, threshold, operator, environment) -> NDArray:
+    if not lo.size:
+        return np.zeros(0, dtype=bool)
+    kappa = threshold[p]
+    centre, radius = form.tail(lo, p)
+    ro = tail_rectangle(operator, kappa, lo)
+    re = tail_rectangle(environment, kappa, lo)
+    return excluded(centre, radius, ro, re)

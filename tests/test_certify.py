@@ -1,0 +1,202 @@
+"""The certified frequency search: margins that do not depend on the grid.
+
+The reference values here do not come from the certified search: a brute-force exact
+evaluation on a very dense grid, closed-loop poles of the physical loop with parameters drawn
+inside the scaled boxes, and a local optimization of the rightmost pole.
+"""
+
+import warnings
+
+import control
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from compliant.errors import GridLimitedWarning
+from compliant.response import FrequencyResponse
+from compliant.robust import nominal_stability, robust_stability_margin
+from compliant.robust.certify import ModalForm, excluded, hull_rectangle
+from compliant.robust.margin import _decide
+from compliant.uncertainty import UncertainImpedance
+
+HUMAN = UncertainImpedance.human()
+#: The environment of the two-mass reproducer: a very stiff wall.
+WALL = UncertainImpedance(m=(0.1, 1.0), c=(50.0, 300.0), k=(1.682e5, 1.0093e6))
+
+
+def two_mass_robot(m1, m2, k12, c12, kv1, kv2, mv, cv, bo=1.0, be=0.2):
+    """Handle mass m1 and tool mass m2 joined by k12, c12, each velocity-servoed (gains kv)
+    toward the admittance command (mv s + cv) v_d = bo F_o − be F_e.
+
+    Inputs [F_o, −F_e], outputs [V_o, V_e]; states [x2 − x1, v1, v2, v_d].
+    """
+    A = np.array(
+        [
+            [0, -1, 1, 0],
+            [k12 / m1, -(c12 + kv1) / m1, c12 / m1, kv1 / m1],
+            [-k12 / m2, c12 / m2, -(c12 + kv2) / m2, kv2 / m2],
+            [0, 0, 0, -cv / mv],
+        ]
+    )
+    B = np.array([[0, 0], [1 / m1, 0], [0, 1 / m2], [bo / mv, be / mv]])
+    C = np.array([[0, 1, 0, 0], [0, 0, 1, 0]], dtype=float)
+    return control.ss(A, B, C, np.zeros((2, 2)))
+
+
+REPRODUCER = dict(
+    m1=2.97894, m2=3.01928, k12=4971.49, c12=15.3733, kv1=319.533, kv2=354.749,
+    mv=0.26729, cv=35.1348,
+)  # fmt: skip
+
+
+def _random_robots(n, seed):
+    """Two-mass robots around the reproducer (each parameter within a factor e^±0.4) whose
+    margin is bounded by a destabilizing pair (not the mass cap) in the band searched."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        p = {k: v * np.exp(rng.uniform(-0.4, 0.4)) for k, v in REPRODUCER.items()}
+        sys = two_mass_robot(**p)
+        stable, _ = nominal_stability(sys.A, sys.B, sys.C, HUMAN, WALL)
+        if not stable:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GridLimitedWarning)
+            res = robust_stability_margin(
+                sys, HUMAN, WALL, omega=np.logspace(-2, 3.5, 50), search="grid", extend=False
+            )
+        if res.capped_by == "" and 0.2 < res.margin < 1.2:
+            out.append((p, sys))
+    return out
+
+
+def _closed_loop_rightmost(sys, op, env):
+    """Real part of the rightmost pole of the loop with fixed impedances (m, c, k) each."""
+    o = UncertainImpedance(m=(op[0],) * 2, c=(op[1],) * 2, k=(op[2],) * 2)
+    e = UncertainImpedance(m=(env[0],) * 2, c=(env[1],) * 2, k=(env[2],) * 2)
+    _, poles = nominal_stability(sys.A, sys.B, sys.C, o, e)
+    return float(np.nanmax(poles.real))
+
+
+def _box(imp, kappa):
+    (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
+    return np.array([mn, cn, kn]), kappa * np.array([md, cd, kd])
+
+
+def test_reproducer_gives_the_true_margin_on_every_grid():
+    sys = two_mass_robot(**REPRODUCER)
+    margins = []
+    for n in (20, 50, 200, 2000):
+        res = robust_stability_margin(sys, HUMAN, WALL, omega=np.logspace(-2, 3.5, n))
+        assert res.certified and not res.grid_limited and res.band[1] == np.inf
+        assert res.lower <= res.margin <= res.lower / (1 - 1e-6) * (1 + 1e-12)
+        margins.append(res.margin)
+        assert res.critical_frequency == pytest.approx(574.40, abs=0.05)
+    assert margins == pytest.approx([0.71541] * 4, abs=5e-6)
+    assert max(margins) / min(margins) - 1 < 1e-6
+    # The grid alone is optimistic, and says so.
+    with pytest.warns(GridLimitedWarning):
+        grid = robust_stability_margin(
+            sys, HUMAN, WALL, omega=np.logspace(-2, 3.5, 200), search="grid", extend=False
+        )
+    assert grid.grid_limited and not grid.certified
+    assert grid.margin == pytest.approx(0.72358, abs=1e-5)
+
+
+@pytest.mark.parametrize("case", range(4), ids=lambda i: f"robot{i}")
+def test_random_two_ports_margin_is_grid_independent_and_matches_brute_force(case):
+    _, sys = _random_robots(4, seed=11)[case]
+    found = [
+        robust_stability_margin(sys, HUMAN, WALL, omega=np.logspace(-2, 3.5, n))
+        for n in (20, 50, 200, 2000)
+    ]
+    margins = np.array([r.margin for r in found])
+    assert all(r.certified for r in found)
+    assert margins.max() / margins.min() - 1 < 1e-6
+    # Brute force: the exact per-frequency test on 50,000 points over a decade around the
+    # critical frequency and 50,000 points within 0.1 % of it.
+    w_star = found[-1].critical_frequency
+    dense = np.union1d(
+        np.geomspace(w_star / 3, w_star * 3, 50_000),
+        np.geomspace(w_star * (1 - 1e-3), w_star * (1 + 1e-3), 50_000),
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GridLimitedWarning)
+        brute = robust_stability_margin(sys, HUMAN, WALL, omega=dense, search="grid", extend=False)
+    assert brute.margin == pytest.approx(margins.min(), rel=1e-6)
+    assert margins.max() <= brute.margin * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("case", range(3), ids=lambda i: f"robot{i}")
+def test_margin_is_tight_from_both_sides(case):
+    """At 1.001 x margin a destabilizing pair exists; at 0.999 x a search finds none."""
+    _, sys = _random_robots(3, seed=5)[case]
+    res = robust_stability_margin(sys, HUMAN, WALL)
+    d = res.destabilizing
+    op = np.array([d["m_o"], d["c_o"], d["k_o"]])
+    env = np.array([d["m_e"], d["c_e"], d["k_e"]])
+    for imp, x in ((HUMAN, op), (WALL, env)):
+        c, r = _box(imp, res.margin)
+        assert np.all(np.abs(x - c) <= r * (1 + 1e-6))
+    assert abs(_closed_loop_rightmost(sys, op, env)) < 1e-6 * res.critical_frequency
+    # 1.001 x: push the witness a little further out of the nominal box: unstable.
+    stretch = [
+        c + 1.001 / (1 + 1e-9) * (x - c)
+        for (c, _), x in ((_box(HUMAN, 1), op), (_box(WALL, 1), env))
+    ]
+    assert _closed_loop_rightmost(sys, *stretch) > 0
+    # 0.999 x: sampling plus local optimization of the rightmost pole finds no instability.
+    rng = np.random.default_rng(case)
+    co, ro = _box(HUMAN, 0.999 * res.margin)
+    ce, re = _box(WALL, 0.999 * res.margin)
+    corners = np.array(np.meshgrid(*[[-1, 1]] * 6)).reshape(6, -1).T
+    samples = np.vstack([corners, rng.uniform(-1, 1, (400, 6))])
+
+    def rightmost(u):
+        u = np.clip(u, -1, 1)
+        return _closed_loop_rightmost(sys, co + ro * u[:3], ce + re * u[3:])
+
+    values = np.array([rightmost(u) for u in samples])
+    assert values.max() < 0
+    for u0 in samples[np.argsort(values)[-5:]]:
+        opt = minimize(lambda u: -rightmost(u), u0, method="Powell", bounds=[(-1, 1)] * 6)
+        assert -opt.fun < 0
+
+
+def test_interval_exclusion_agrees_with_dense_sampling():
+    """An interval the bound excludes has no zero at any of 2,000 frequencies inside it."""
+    sys = two_mass_robot(**REPRODUCER)
+    w = np.logspace(1, 3.5, 120)
+    Y = np.moveaxis(sys(1j * w), -1, 0)[None]
+    form = ModalForm.from_realization(sys.A[None], sys.B[None], sys.C[None], w, Y)
+    lo, hi = w[:-1], w[1:]
+    p = np.zeros(lo.size, dtype=int)
+    kappa = np.full(lo.size, 0.7)
+    centre, radius = form.interval(lo, hi, p)
+    out = excluded(
+        centre, radius, hull_rectangle(HUMAN, kappa, lo, hi), hull_rectangle(WALL, kappa, lo, hi)
+    )
+    assert out.mean() > 0.5  # the bound is useful
+    for i in np.flatnonzero(out)[::7]:
+        ws = np.linspace(lo[i], hi[i], 2000)
+        Ys = np.moveaxis(sys(1j * ws), -1, 0)
+        zero = _decide(Ys, HUMAN.rectangle(ws), WALL.rectangle(ws), np.full(ws.size, 0.7))
+        assert not zero.any()
+    # The radius bounds the actual variation.
+    for i in range(0, lo.size, 10):
+        ws = np.linspace(lo[i], hi[i], 200)
+        Ys = np.moveaxis(sys(1j * ws), -1, 0)
+        assert np.all(np.abs(Ys - centre[i]) <= radius[i] * (1 + 1e-9) + 1e-15)
+
+
+def test_frequency_response_input_is_grid_limited_and_validated():
+    sys = two_mass_robot(**REPRODUCER)
+    w = np.logspace(-2, 3.5, 200)
+    data = np.moveaxis(sys(1j * w), -1, 0)
+    fr = FrequencyResponse(w, data)
+    with pytest.warns(GridLimitedWarning):
+        res = robust_stability_margin(fr, HUMAN, WALL, nominal_stable=True)
+    assert res.grid_limited and res.band == (w[0], w[-1]) and not res.certified
+    with pytest.warns(GridLimitedWarning):
+        frd = robust_stability_margin(fr.to_frd(), HUMAN, WALL, nominal_stable=True)
+    assert frd.margin == pytest.approx(res.margin, rel=1e-12)

@@ -200,3 +200,35 @@ def test_frequency_response_input_is_grid_limited_and_validated():
     with pytest.warns(GridLimitedWarning):
         frd = robust_stability_margin(fr.to_frd(), HUMAN, WALL, nominal_stable=True)
     assert frd.margin == pytest.approx(res.margin, rel=1e-12)
+
+
+def _two_free_masses():
+    """Y = diag(1/(s + 1), 1/(s + 2)): two decoupled unit masses with dampers 1 and 2."""
+    return control.ss(-np.diag([1.0, 2.0]), np.eye(2), np.eye(2), np.zeros((2, 2)))
+
+
+def test_real_pole_through_zero_bounds_the_margin():
+    """Operator factor (1 + m)s² + (1 + c)s + k: a real root crosses s = 0 when k = 0.
+
+    The human box reaches k = 0 at κ = k_n/k_d = 201/200, before its damping reaches
+    c = −1 (κ = 21.505/20.495) and before the mass cap (1.05); the environment factor
+    (1 + m)s² + (2 + c)s + k stays stable in the wall's box up to κ = 1.36.
+    """
+    res = robust_stability_margin(_two_free_masses(), HUMAN, UncertainImpedance.stiff_environment())
+    assert res.capped_by == "zero frequency" and res.critical_frequency == 0.0
+    assert res.margin == pytest.approx(201 / 200, rel=1e-6)
+    assert res.certified
+
+
+def test_complex_crossing_of_a_decoupled_port():
+    """With k ≥ 50 N/m the operator loses stability at c = −1 (κ = 21.505/20.495) through
+    s = ±j√(k/(1 + m)), the smallest crossing over the box's (m, k)."""
+    op = UncertainImpedance(m=(0.1, 4.1), c=(0.01, 41.0), k=(50.0, 401.0))
+    res = robust_stability_margin(_two_free_masses(), op, UncertainImpedance.stiff_environment())
+    kappa = 21.505 / 20.495
+    assert res.capped_by == "" and res.certified
+    assert res.margin == pytest.approx(kappa, rel=1e-6)
+    d = res.destabilizing
+    assert d["c_o"] == pytest.approx(-1.0, abs=1e-5)
+    w = np.sqrt(d["k_o"] / (1 + d["m_o"]))
+    assert res.critical_frequency == pytest.approx(w, rel=1e-4)

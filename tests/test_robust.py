@@ -171,7 +171,22 @@ def test_kuka_margin_map_against_mu_at_sampled_points():
     for i, j in sampled[-2:]:
         one = TwoPort.from_robot(robot, q, regulator_o=grid.at((i, j)))
         mu = robust_stability_margin(one, HUMAN, WALL, omega=w, method="mu", extend=False, axis="z")
-        assert mu.lower <= res.margin[i, j] * (1 + 1e-5) <= mu.upper * (1 + 2e-5)
+        # μ refines its peaks between grid points, so it is compared with references that
+        # see between them too: a dense exact grid over the band (≥ the band's minimum) and
+        # the certified margin over [w₀, ∞) (≤ it).
+        dense = robust_stability_margin(
+            one,
+            HUMAN,
+            WALL,
+            omega=np.logspace(-2, 2, 4000),
+            search="grid",
+            extend=False,
+            axis="z",
+        )
+        certified = robust_stability_margin(one, HUMAN, WALL, omega=w, extend=False, axis="z")
+        assert mu.lower <= dense.margin * (1 + 1e-5)
+        assert certified.margin <= mu.upper * (1 + 1e-5)
+        assert mu.lower <= mu.upper
         single = robust_stability_margin(
             one, HUMAN, WALL, omega=w, search="grid", extend=False, axis="z"
         )

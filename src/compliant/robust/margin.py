@@ -14,7 +14,6 @@ from typing import Literal
 
 import control
 import numpy as np
-import slycot
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
@@ -30,6 +29,7 @@ from compliant.errors import (
 from compliant.response import FrequencyResponse
 from compliant.robust.certify import ModalForm, certified_minimum
 from compliant.robust.exact import disks_may_meet, zero_in_rectangles, zero_witness
+from compliant.robust.mu import mu_lower_bound, mu_peak_search, mu_upper_bound
 from compliant.twoport.model import TwoPort
 from compliant.uncertainty import (
     PARAMETER_NAMES,
@@ -579,31 +579,70 @@ def _scalar(x: NDArray) -> float | NDArray:
     return x.item() if x.ndim == 0 else x
 
 
-#: Smallest complex part added to the real parameters for ``ab13md`` (see _mu_bounds).
-MU_REGULARIZATION = 1e-3
+def _mu_method(
+    prob: _Problem,
+    w: NDArray,
+    stable: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    complexify: float,
+) -> dict:
+    """The μ path (:mod:`compliant.robust.mu`), independent of the exact zero test.
 
-
-def _mu_bounds(M: NDArray, complexify: float) -> NDArray:
-    """Mixed-μ upper bound (slycot ``ab13md``) for six real scalar blocks, per matrix.
-
-    Each real δ_i gets a complex companion of relative size α = max(complexify, 1e-3)
-    (MATLAB's ``complexify``): M̃ = [[M, M], [αM, αM]] with 6 real and 6 complex blocks.
-    Enlarging the uncertainty set keeps μ_upper(M̃) an upper bound of the real μ(M); the
-    0.1 % floor is there because ab13md's purely real iteration stalls on these rank-2
-    matrices (13–16 s for a single frequency of the KUKA z-axis two-port, against ~10 ms).
+    Per two-port: μ_upper (ab13md) and a verified μ_lower on the grid, their peaks refined
+    between grid points for a model (:func:`mu_peak_search`); for a frequency response, the
+    grid only. Bounds per grid frequency, margin bounds 1/peak, the frequency of the upper
+    peak and the physical parameters of the verified destabilizing Δ.
     """
-    alpha = max(complexify, MU_REGULARIZATION)
-    flat = M.reshape(-1, 6, 6)
-    flat = np.concatenate(
-        [np.concatenate([flat, flat], axis=-1), alpha * np.concatenate([flat, flat], axis=-1)],
-        axis=-2,
-    )
-    itype = np.array([1] * 6 + [2] * 6)
-    nblock = np.ones(itype.size, dtype=int)
-    out = np.empty(flat.shape[0])
-    for i, Z in enumerate(flat):
-        out[i] = slycot.ab13md(np.asfortranarray(Z), nblock, itype)[0]
-    return out.reshape(M.shape[:-2])
+    batch = prob.Y.shape[:-3]
+    n_pt = int(np.prod(batch))
+    Yflat = prob.Y.reshape(n_pt, w.size, 2, 2)
+    out = {
+        "lower": np.zeros(n_pt),
+        "upper": np.full(n_pt, np.inf),
+        "frequency": np.full(n_pt, np.nan),
+        "mu_upper": np.zeros((n_pt, w.size)),
+        "mu_lower": np.zeros((n_pt, w.size)),
+        "destabilizing": {name: np.full(n_pt, np.nan) for name in PARAMETER_NAMES},
+    }
+    for i in np.flatnonzero(np.broadcast_to(stable, batch).ravel()):
+        if prob.response_at is not None:
+
+            def lft(x: NDArray, i: int = i) -> NDArray:
+                grid = np.broadcast_to(x, (*batch, x.size)) if batch else x
+                Yx = prob.response_at(np.ascontiguousarray(grid))
+                Yx = Yx.reshape(n_pt, x.size, 2, 2)[i]
+                return lft_matrix(Yx, operator, environment, x)
+
+            res = mu_peak_search(lft, w, complexify=complexify)
+            on = res.on_grid
+            out["mu_upper"][i] = res.mu_upper[on]
+            out["mu_lower"][i] = res.mu_lower[on]
+            peak_up, peak_low = res.peak_upper, res.peak_lower
+            w_peak, delta = res.peak_lower_frequency, res.peak_delta
+        else:
+            M = lft_matrix(Yflat[i], operator, environment, w)
+            up = mu_upper_bound(M, complexify)
+            low = mu_lower_bound(M)
+            out["mu_upper"][i], out["mu_lower"][i] = up, low.mu_lower
+            j = int(np.argmax(low.mu_lower))
+            peak_up, peak_low = float(up.max()), float(low.mu_lower[j])
+            w_peak, delta = float(w[j]), low.delta[j]
+        out["lower"][i] = 1.0 / peak_up if peak_up > 0 else np.inf
+        if peak_low > 0:
+            out["upper"][i] = 1.0 / peak_low
+            out["frequency"][i] = w_peak
+            for k, (name, imp) in enumerate(
+                zip(PARAMETER_NAMES, (operator,) * 3 + (environment,) * 3, strict=True)
+            ):
+                nominal, deviation = imp.nominal[k % 3], imp.deviation[k % 3]
+                out["destabilizing"][name][i] = nominal + deviation * float(np.real(delta[k]))
+    skip = ("mu_upper", "mu_lower", "destabilizing")
+    shaped = {k: v.reshape(batch) for k, v in out.items() if k not in skip}
+    shaped["destabilizing"] = {k: v.reshape(batch) for k, v in out["destabilizing"].items()}
+    shaped["mu_upper"] = out["mu_upper"].reshape(*batch, w.size)
+    shaped["mu_lower"] = out["mu_lower"].reshape(*batch, w.size)
+    return shaped
 
 
 def _infinite_frequency(
@@ -865,13 +904,21 @@ def robust_stability_margin(
     mu_up = mu_low = None
     margin = upper
     if method == "mu":
-        M = lft_matrix(prob.Y, operator, environment, w)
-        mu_up = _mu_bounds(M, complexify)
-        hi_grid = np.where(np.isnan(hi), np.inf, hi)  # unpruned: the μ method never prunes
-        mu_low = np.where(np.isfinite(hi_grid), 1.0 / hi_grid, 0.0)
-        lower = np.minimum(1.0 / np.max(mu_up, axis=-1), ends)
+        mu = _mu_method(prob, w, stable, operator, environment, complexify)
+        lower = np.minimum(mu["lower"], ends)
+        upper = np.minimum(mu["upper"], ends)
         margin = lower
+        capped = np.where(mu["upper"] > ends, capped, "")
+        w_crit = np.where(capped == "", mu["frequency"], w_crit)
+        for name in PARAMETER_NAMES:
+            params[name] = np.where(capped == "", mu["destabilizing"][name], np.nan)
+        witness = np.ones(batch, dtype=bool)
+        mu_up, mu_low = mu["mu_upper"], mu["mu_lower"]
         per_frequency = 1.0 / np.where(mu_up > 0, mu_up, np.nan)
+        notes.append(
+            "μ bounds on the grid with their peaks refined between grid points; the lower "
+            "bound assumes each refined peak unimodal between its grid neighbours"
+        )
     grid_limited = search != "certified"
     band = (float(w[0]), float(w[-1]) if grid_limited else np.inf)
     if grid_limited:

@@ -828,39 +828,41 @@ def robust_stability_margin(
     certified_lower = np.zeros(batch)
     found = np.zeros(batch, dtype=bool)
     if search == "certified":
-        A, B, C = (np.broadcast_to(x, (*batch, *x.shape[-2:])) for x in prob.realization)
-        form = ModalForm.from_realization(
-            A.reshape(n_pt, *A.shape[-2:]),
-            B.reshape(n_pt, *B.shape[-2:]),
-            C.reshape(n_pt, *C.shape[-2:]),
-            w,
-            prob.Y.reshape(n_pt, w.size, 2, 2),
+        # Nominally stable two-ports only: an unstable one has no margin to certify.
+        idx = np.flatnonzero(stable.ravel())
+        A, B, C = (
+            np.broadcast_to(x, (*batch, *x.shape[-2:])).reshape(n_pt, *x.shape[-2:])[idx]
+            for x in prob.realization
         )
+        form = ModalForm.from_realization(A, B, C, w, prob.Y.reshape(n_pt, w.size, 2, 2)[idx])
 
         def evaluate(owner: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
             # The modal form, within its checked accuracy of the model, costs O(N) per point.
             Yq = form.at(owner, points)
             return _kappa_pairs(
-                Yq, points, owner, n_pt, operator, environment, cap, tol_b, True, start=best
+                Yq, points, owner, idx.size, operator, environment, cap, tol_b, True, start=best
             )
 
-        # Zoom on the grid minimum first: a near-final upper bound lets the certification
-        # exclude most intervals at once.
-        k_ref, _, w_ref, _ = _refine(prob, w, hi, operator, environment, cap, tol_b)
-        zoomed = k_ref < upper
-        upper = np.where(zoomed, k_ref, upper)
-        w_star = np.where(zoomed, w_ref, w_star)
-        start = np.minimum(upper, ends).reshape(n_pt)
+        start = np.minimum(upper, ends).ravel()[idx]
         # A margin pinned at the mass cap is certified to CAP_GAP below it: κ(ω) can stay
         # within rounding of the cap over whole bands, where a tighter gap costs without end.
         gap = np.where(start >= cap, max(tol, CAP_GAP), tol)
         cs = certified_minimum(form, w, start, evaluate, operator, environment, gap)
-        found = (cs.upper < start).reshape(batch) | zoomed
-        improved = (cs.upper < start).reshape(batch)
-        upper = np.where(improved, cs.upper.reshape(batch), upper)
-        w_star = np.where(improved, cs.frequency.reshape(batch), w_star)
-        certified = cs.certified.reshape(batch) & stable
-        certified_lower = cs.lower.reshape(batch)
+        improved = np.zeros(n_pt, dtype=bool)
+        improved[idx] = cs.upper < start
+        new_upper = np.full(n_pt, np.inf)
+        new_upper[idx] = cs.upper
+        new_w = np.full(n_pt, np.nan)
+        new_w[idx] = cs.frequency
+        improved = improved.reshape(batch)
+        upper = np.where(improved, new_upper.reshape(batch), upper)
+        w_star = np.where(improved, new_w.reshape(batch), w_star)
+        flat_cert = np.zeros(n_pt, dtype=bool)
+        flat_cert[idx] = cs.certified
+        certified = flat_cert.reshape(batch)
+        flat_lower = np.zeros(n_pt)
+        flat_lower[idx] = cs.lower
+        certified_lower = flat_lower.reshape(batch)
     elif search == "refined" and prob.response_at is not None:
         k_ref, k_ref_low, w_ref, _ = _refine(prob, w, hi, operator, environment, cap, tol_b)
         found = k_ref < upper

@@ -29,7 +29,12 @@ from compliant.errors import (
 from compliant.response import FrequencyResponse
 from compliant.robust.certify import ModalForm, certified_minimum
 from compliant.robust.exact import disks_may_meet, zero_in_rectangles, zero_witness
-from compliant.robust.mu import mu_lower_bound, mu_peak_search, mu_upper_bound
+from compliant.robust.mu import (
+    destabilizing_parameters,
+    mu_lower_bound,
+    mu_peak_search,
+    mu_upper_bound,
+)
 from compliant.twoport.model import TwoPort
 from compliant.uncertainty import (
     PARAMETER_NAMES,
@@ -632,11 +637,9 @@ def _mu_method(
         if peak_low > 0:
             out["upper"][i] = 1.0 / peak_low
             out["frequency"][i] = w_peak
-            for k, (name, imp) in enumerate(
-                zip(PARAMETER_NAMES, (operator,) * 3 + (environment,) * 3, strict=True)
-            ):
-                nominal, deviation = imp.nominal[k % 3], imp.deviation[k % 3]
-                out["destabilizing"][name][i] = nominal + deviation * float(np.real(delta[k]))
+            values = destabilizing_parameters(np.real(delta), operator, environment)
+            for name in PARAMETER_NAMES:
+                out["destabilizing"][name][i] = values[name]
     skip = ("mu_upper", "mu_lower", "destabilizing")
     shaped = {k: v.reshape(batch) for k, v in out.items() if k not in skip}
     shaped["destabilizing"] = {k: v.reshape(batch) for k, v in out["destabilizing"].items()}

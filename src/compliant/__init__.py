@@ -22,7 +22,8 @@ from compliant.environment import LinearEnvironment, ideal_contact_eigenvalues, 
 from compliant.impedance import TargetImpedance
 from compliant.plant import ManipulatorModel
 from compliant.robots import ElasticJointRobot
-from compliant.robust import RobustStabilityMargin, robust_stability_margin
+from compliant.response import FrequencyResponse
+from compliant.robust import RobustStabilityMargin, complementary_stability, robust_stability_margin
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance
 
@@ -31,6 +32,7 @@ __version__ = "0.1.0"
 __all__ = [
     "BendingModeBound",
     "ElasticJointRobot",
+    "FrequencyResponse",
     "ImpedanceDesign",
     "LTRObserver",
     "LinearEnvironment",
@@ -42,6 +44,7 @@ __all__ = [
     "TwoPort",
     "UncertainImpedance",
     "__version__",
+    "complementary_stability",
     "design_impedance_controller",
     "design_ltr_observer",
     "errors",

@@ -21,8 +21,8 @@ from compliant.design import (
 from compliant.environment import LinearEnvironment, ideal_contact_eigenvalues, satisfies_theorem_2
 from compliant.impedance import TargetImpedance
 from compliant.plant import ManipulatorModel
-from compliant.robots import ElasticJointRobot
 from compliant.response import FrequencyResponse
+from compliant.robots import ElasticJointRobot
 from compliant.robust import RobustStabilityMargin, complementary_stability, robust_stability_margin
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance

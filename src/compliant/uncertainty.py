@@ -3,7 +3,7 @@
 An operator or environment is a mass-damper-spring with interval parameters,
 m = m_n + m_d δ_m, c = c_n + c_d δ_c, k = k_n + k_d δ_k with |δ| ≤ 1 (eqs. 2.7–2.8).
 With the two-port (2.3), which maps forces to velocities, the impedance is force over
-velocity, Z(s) = m s + c + k/s (ERRATA seed 000 item 1).
+velocity, Z(s) = m s + c + k/s (the position form m s² + c s + k of (2.6) does not fit (2.3)).
 """
 
 from __future__ import annotations

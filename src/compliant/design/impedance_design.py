@@ -4,8 +4,9 @@ The control law ΔU = −G ΔX + G_d ΔD (eq. 5.1) gives the closed loop
 ΔẊ = (A − BG) ΔX + (L + B G_d) ΔD, ΔY = Jc C ΔX (eqs. 5.29–5.30). G places the 2n
 dominant closed-loop modes at the target eigenvalues with eigenvectors whose manipulator
 part is exactly V (eqs. 5.19–5.20) and the n actuator modes at the chosen poles with
-decoupled actuator parts, U₂₂ = I (eqs. 5.24–5.25); G = −[m₁ … m_N] U⁻¹ (eq. 5.26 with the
-sign of ERRATA 2). G_d solves the DC condition Jc C (−A + BG)⁻¹ (L + B G_d) = K⁻¹ (eq. 5.37).
+decoupled actuator parts, U₂₂ = I (eqs. 5.24–5.25); G = −[m₁ … m_N] U⁻¹ (eq. 5.26; (C.4)
+prints no minus sign, but it is needed with m_i from (C.3)). G_d solves the DC condition
+Jc C (−A + BG)⁻¹ (L + B G_d) = K⁻¹ (eq. 5.37).
 """
 
 from __future__ import annotations

@@ -429,7 +429,8 @@ class ElasticJointRobot:
         frame : str, optional
             Frame of J; the end-effector port by default.
         joint_stiffness : array_like, shape (n,), optional
-            Diagonal of K_θ (N·m/rad); the identity by default, as the seed (ERRATA item 5).
+            Diagonal of K_θ (N·m/rad); the identity by default, as the seed's K_θ
+            (printed with six entries for seven joints).
         """
         J = self.frame_jacobian(q, frame or self.frames.end_effector)
         k = (

@@ -71,7 +71,7 @@ def _divide(num: NDArray, den: NDArray) -> NDArray:
 
 
 def impedance_response(m: ArrayLike, c: ArrayLike, k: ArrayLike, omega: ArrayLike) -> NDArray:
-    """Impedance Z(jω) = m jω + c + k/(jω) (seed 000, eqs. 2.1–2.2, ERRATA item 1).
+    """Impedance Z(jω) = m jω + c + k/(jω), force over velocity (seed 000, eqs. 2.1–2.3).
 
     Parameters
     ----------

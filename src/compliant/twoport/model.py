@@ -1,6 +1,6 @@
 """Bilateral two-port of one elastic-joint robot with operator and environment ports.
 
-Derivation (``docs/twoport.md``, seed 000, app. 2.9.1 with ERRATA items 1–2): with the
+Derivation (``docs/twoport.md``, seed 000, app. 2.9.1 with the corrections argued there): with the
 Laplace-domain link and motor equations (2.44–2.45) and the joint controller (2.46–2.49),
 
     A₁ θ = A₄ q + K_P θ_d,   A₂ q = A₃ θ + τ_ext,   τ_ext = J_oᵀ F_o − J_eᵀ F_e,
@@ -258,7 +258,7 @@ class TwoPort:
         Continuous (seed) or sampled outer loop.
     variant : {"physical", "seed"}
         "physical": the single-robot derivation above. "seed": the printed (2.58)–(2.65),
-        q_tot = q_o + q_e and V = J q_tot, kept for comparison (ERRATA item 2).
+        q_tot = q_o + q_e and V = J q_tot, kept for comparison (docs/twoport.md).
     include_gravity_stiffness : bool
         Add ∂g/∂q to A₂ (the seed assumes it compensated).
 

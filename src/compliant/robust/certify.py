@@ -31,7 +31,14 @@ from numpy.typing import NDArray
 from compliant.robust.exact import disks_may_meet, zero_in_rectangles
 from compliant.uncertainty import UncertainImpedance
 
-__all__ = ["CertifiedSearch", "ModalForm", "certified_minimum", "hull_rectangle"]
+__all__ = [
+    "CertifiedSearch",
+    "ModalForm",
+    "certified_minimum",
+    "excluded",
+    "hull_rectangle",
+    "tail_rectangle",
+]
 
 #: Rounding safety factor applied to the measured accuracy of the modal form.
 ACCURACY_SAFETY = 10.0
@@ -216,7 +223,7 @@ def hull_rectangle(
     im_lo = m_lo * low_at - k_hi / low_at
     im_hi = np.maximum(m_hi * hi - k_lo / hi, m_hi * lo - k_lo / lo)
     centre = cn + 0.5j * (im_lo + im_hi)
-    return _floored(centre, kappa * cd + 0 * lo, 0.5 * (im_hi - im_lo))
+    return _floored(centre, np.broadcast_to(kappa * cd, np.shape(lo)), 0.5 * (im_hi - im_lo))
 
 
 def tail_rectangle(
@@ -254,7 +261,10 @@ def _min_modulus(y: NDArray, d: NDArray, rect: tuple[NDArray, NDArray, NDArray])
     return np.where(d != 0, np.nan_to_num(exact, nan=0.0), np.abs(y)) * (1.0 - 1e-12)
 
 
-def _zero_possible(y1, y2, y3, ro, re) -> NDArray:
+def _zero_possible(
+    y1: NDArray, y2: NDArray, y3: NDArray, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]
+) -> NDArray:
+    """The exact rectangle test on flat arrays, after the disk prefilter."""
     args = np.broadcast_arrays(y1, y2, y3, *ro, *re)
     out = np.zeros(args[0].shape, dtype=bool)
     maybe = np.flatnonzero(disks_may_meet(*args))
@@ -460,7 +470,13 @@ def certified_minimum(
     )
 
 
-def _excluded_grid(form, grid, threshold, operator, environment) -> NDArray:
+def _excluded_grid(
+    form: ModalForm,
+    grid: NDArray,
+    threshold: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+) -> NDArray:
     """Exclusion of every grid interval of every two-port, shape (P, n_omega − 1)."""
     P, n = form.poles.shape[0], grid.size - 1
     out = np.zeros((P, n), dtype=bool)
@@ -478,7 +494,16 @@ def _excluded_grid(form, grid, threshold, operator, environment) -> NDArray:
     return out
 
 
-def _excluded_intervals(form, lo, hi, p, threshold, operator, environment) -> NDArray:
+def _excluded_intervals(
+    form: ModalForm,
+    lo: NDArray,
+    hi: NDArray,
+    p: NDArray,
+    threshold: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+) -> NDArray:
+    """Exclusion of intervals [lo, hi] of two-ports p at their thresholds, shape (n,)."""
     out = np.zeros(lo.size, dtype=bool)
     for start in range(0, lo.size, BLOCK):
         sl = slice(start, start + BLOCK)
@@ -490,7 +515,15 @@ def _excluded_intervals(form, lo, hi, p, threshold, operator, environment) -> ND
     return out
 
 
-def _excluded_tail(form, lo, p, threshold, operator, environment) -> NDArray:
+def _excluded_tail(
+    form: ModalForm,
+    lo: NDArray,
+    p: NDArray,
+    threshold: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+) -> NDArray:
+    """Exclusion of the tails [lo, ∞) of two-ports p in the variables s·Y and Z/s."""
     if not lo.size:
         return np.zeros(0, dtype=bool)
     kappa = threshold[p]

@@ -144,7 +144,7 @@ def test_margin_is_tight_from_both_sides(case):
     assert abs(_closed_loop_rightmost(sys, op, env)) < 1e-6 * res.critical_frequency
     # 1.001 x: push the witness a little further out of the nominal box: unstable.
     stretch = [
-        c + 1.001 / (1 + 1e-9) * (x - c)
+        c + 1.001 * (x - c)
         for (c, _), x in ((_box(HUMAN, 1), op), (_box(WALL, 1), env))
     ]
     assert _closed_loop_rightmost(sys, *stretch) > 0

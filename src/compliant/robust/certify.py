@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.robust.exact import disks_may_meet, zero_in_rectangles
+from compliant.robust.exact import zero_possible
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
@@ -261,18 +261,6 @@ def _min_modulus(y: NDArray, d: NDArray, rect: tuple[NDArray, NDArray, NDArray])
     return np.where(d != 0, np.nan_to_num(exact, nan=0.0), np.abs(y)) * (1.0 - 1e-12)
 
 
-def _zero_possible(
-    y1: NDArray, y2: NDArray, y3: NDArray, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]
-) -> NDArray:
-    """The exact rectangle test on flat arrays, after the disk prefilter."""
-    args = np.broadcast_arrays(y1, y2, y3, *ro, *re)
-    out = np.zeros(args[0].shape, dtype=bool)
-    maybe = np.flatnonzero(disks_may_meet(*args))
-    if maybe.size:
-        out.flat[maybe] = zero_in_rectangles(*(x.ravel()[maybe] for x in args))
-    return out
-
-
 def excluded(
     centre: NDArray, radius: NDArray, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]
 ) -> NDArray:
@@ -331,7 +319,7 @@ def excluded(
         if not todo.size:
             continue
         wide = (second[0][todo], second[1][todo] + grow[todo], second[2][todo] + grow[todo])
-        zero = _zero_possible(ya[todo], yb[todo], y3[todo], tuple(x[todo] for x in first), wide)
+        zero = zero_possible(ya[todo], yb[todo], y3[todo], *(x[todo] for x in first), *wide)
         out[todo[~zero]] = True
     return out
 

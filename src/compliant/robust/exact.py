@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["disks_may_meet", "zero_in_rectangles", "zero_witness"]
+__all__ = ["disks_may_meet", "zero_in_rectangles", "zero_possible", "zero_witness"]
 
 
 def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
@@ -212,3 +212,28 @@ def disks_may_meet(
         radius = np.where(affine, radius_aff, radius)
         miss = np.abs(center - center_e) > (radius + rho_e) * (1.0 + 1e-9)
     return ~(miss & (affine | (gap > 0)))
+
+
+def zero_possible(
+    y_oo: NDArray,
+    y_ee: NDArray,
+    det_y: NDArray,
+    center_o: NDArray,
+    a_o: NDArray,
+    b_o: NDArray,
+    center_e: NDArray,
+    a_e: NDArray,
+    b_e: NDArray,
+) -> NDArray:
+    """:func:`zero_in_rectangles` run only where :func:`disks_may_meet` allows a zero.
+
+    Parameters
+    ----------
+    As for :func:`zero_in_rectangles`.
+    """
+    args = np.broadcast_arrays(y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e)
+    out = np.zeros(args[0].shape, dtype=bool)
+    maybe = np.flatnonzero(disks_may_meet(*args))
+    if maybe.size:
+        out.flat[maybe] = zero_in_rectangles(*(x.ravel()[maybe] for x in args))
+    return out

@@ -28,7 +28,7 @@ from compliant.errors import (
 )
 from compliant.response import FrequencyResponse
 from compliant.robust.certify import ModalForm, certified_minimum
-from compliant.robust.exact import disks_may_meet, zero_in_rectangles, zero_witness
+from compliant.robust.exact import zero_possible, zero_witness
 from compliant.robust.mu import (
     destabilizing_parameters,
     mu_lower_bound,
@@ -364,13 +364,7 @@ def _sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> tuple:
 def _decide(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
     """Exact zero test for flat arrays of pairs, after the cheap disk prefilter."""
     det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
-    args = (Y[..., 0, 0], Y[..., 1, 1], det, *_sides(*ro, kappa), *_sides(*re, kappa))
-    args = np.broadcast_arrays(*args)
-    out = np.zeros(args[0].shape, dtype=bool)
-    maybe = np.flatnonzero(disks_may_meet(*args))
-    if maybe.size:
-        out.flat[maybe] = zero_in_rectangles(*(a.ravel()[maybe] for a in args))
-    return out
+    return zero_possible(Y[..., 0, 0], Y[..., 1, 1], det, *_sides(*ro, kappa), *_sides(*re, kappa))
 
 
 def _kappa_pairs(
@@ -539,25 +533,12 @@ def _zero_frequency(
     N = A.shape[-1]
     Y = C @ np.linalg.solve(eps * np.eye(N) - A, B)
     Y = np.broadcast_to(Y, (*batch, 2, 2)).real
-    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
     z = []
     for imp in (operator, environment):
         (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
         z.append((mn * eps + cn + kn / eps, md * eps + cd + kd / eps))
     (zo, wo), (ze, we) = z
-    f0 = 1.0 + Y[..., 0, 0] * zo + Y[..., 1, 1] * ze + det * zo * ze
-    kappa = np.full(batch, np.inf)
-    for so in (-1.0, 1.0):
-        for se in (-1.0, 1.0):
-            a1 = (
-                Y[..., 0, 0] * so * wo
-                + Y[..., 1, 1] * se * we
-                + det * (so * wo * ze + se * we * zo)
-            )
-            a2 = det * so * se * wo * we
-            for root in _positive_roots(a2, a1, f0):
-                kappa = np.minimum(kappa, root)
-    return kappa
+    return _corner_crossing(Y, zo, wo, ze, we)
 
 
 def _positive_roots(a2: NDArray, a1: NDArray, a0: NDArray) -> list[NDArray]:
@@ -660,17 +641,48 @@ def _infinite_frequency(
     """
     _, B, C = realization
     CB = np.broadcast_to(C @ B, (*batch, 2, 2))
-    det = CB[..., 0, 0] * CB[..., 1, 1] - CB[..., 0, 1] * CB[..., 1, 0]
     (mo, _, _), (wo, _, _) = operator.nominal, operator.deviation
     (me, _, _), (we, _, _) = environment.nominal, environment.deviation
-    f0 = 1.0 + CB[..., 0, 0] * mo + CB[..., 1, 1] * me + det * mo * me
-    kappa = np.full(batch, np.inf)
+    return _corner_crossing(CB, mo, wo, me, we)
+
+
+def _limit(
+    upper: NDArray, w_star: NDArray, kappa0: NDArray, kappa_inf: NDArray, cap: float
+) -> tuple[NDArray, NDArray]:
+    """What bounds the margin (``capped_by``) and the critical frequency that goes with it.
+
+    A destabilizing pair at ``upper`` found at ``w_star`` (""), a real pole through s = 0
+    (ω = 0), roots through s = ∞ (ω = ∞) or the mass cap (ω NaN), whichever is smallest.
+    """
+    capped = np.where(
+        np.minimum(kappa0, kappa_inf) < np.minimum(upper, cap),
+        np.where(kappa0 <= kappa_inf, "zero frequency", "infinite frequency"),
+        np.where(upper >= cap, "mass", ""),
+    )
+    w_crit = np.where(
+        capped == "",
+        w_star,
+        np.where(capped == "zero frequency", 0.0, np.where(capped == "mass", np.nan, np.inf)),
+    )
+    return capped, w_crit
+
+
+def _corner_crossing(Y: NDArray, zo: float, wo: float, ze: float, we: float) -> NDArray:
+    """Smallest κ > 0 with 1 + Y_oo z_o + Y_ee z_e + det(Y) z_o z_e = 0, z = z_n ± κ w.
+
+    Y is real, shape (..., 2, 2), and the two real values range over intervals: the bilinear
+    function's range over the box is spanned by its four corner pairs, along each of which
+    it is quadratic in κ. ∞ where no corner pair reaches zero.
+    """
+    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+    f0 = 1.0 + Y[..., 0, 0] * zo + Y[..., 1, 1] * ze + det * zo * ze
+    kappa = np.full(np.shape(f0), np.inf)
     for so in (-1.0, 1.0):
         for se in (-1.0, 1.0):
             a1 = (
-                CB[..., 0, 0] * so * wo
-                + CB[..., 1, 1] * se * we
-                + det * (so * wo * me + se * we * mo)
+                Y[..., 0, 0] * so * wo
+                + Y[..., 1, 1] * se * we
+                + det * (so * wo * ze + se * we * zo)
             )
             a2 = det * so * se * wo * we
             for root in _positive_roots(a2, a1, f0):
@@ -829,7 +841,6 @@ def robust_stability_margin(
     ends = np.minimum(np.minimum(kappa0, kappa_inf), cap)
     certified = np.zeros(batch, dtype=bool)
     certified_lower = np.zeros(batch)
-    found = np.zeros(batch, dtype=bool)
     if search == "certified":
         # Nominally stable two-ports only: an unstable one has no margin to certify.
         idx = np.flatnonzero(stable.ravel())
@@ -872,18 +883,9 @@ def robust_stability_margin(
         upper = np.where(found, k_ref, upper)
         lower = np.where(found, np.minimum(lower, k_ref_low), lower)
         w_star = np.where(found, w_ref, w_star)
-    capped = np.where(
-        np.minimum(kappa0, kappa_inf) < np.minimum(upper, cap),
-        np.where(kappa0 <= kappa_inf, "zero frequency", "infinite frequency"),
-        np.where(upper >= cap, "mass", ""),
-    )
+    capped, w_crit = _limit(upper, w_star, kappa0, kappa_inf, cap)
     upper = np.minimum(upper, ends)
     lower = np.where(certified, certified_lower, np.minimum(lower, ends))
-    w_crit = np.where(
-        capped == "",
-        w_star,
-        np.where(capped == "zero frequency", 0.0, np.where(capped == "mass", np.nan, np.inf)),
-    )
     # Destabilizing parameters at (ω*, κ = upper), from the model's own response there.
     wc = np.where(np.isfinite(w_crit) & (w_crit > 0), w_crit, float(w[0]))
     if prob.response_at is not None:
@@ -913,8 +915,7 @@ def robust_stability_margin(
         lower = np.minimum(mu["lower"], ends)
         upper = np.minimum(mu["upper"], ends)
         margin = lower
-        capped = np.where(mu["upper"] > ends, capped, "")
-        w_crit = np.where(capped == "", mu["frequency"], w_crit)
+        capped, w_crit = _limit(mu["upper"], mu["frequency"], kappa0, kappa_inf, cap)
         for name in PARAMETER_NAMES:
             params[name] = np.where(capped == "", mu["destabilizing"][name], np.nan)
         witness = np.ones(batch, dtype=bool)

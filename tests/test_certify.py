@@ -143,10 +143,7 @@ def test_margin_is_tight_from_both_sides(case):
         assert np.all(np.abs(x - c) <= r * (1 + 1e-6))
     assert abs(_closed_loop_rightmost(sys, op, env)) < 1e-6 * res.critical_frequency
     # 1.001 x: push the witness a little further out of the nominal box: unstable.
-    stretch = [
-        c + 1.001 * (x - c)
-        for (c, _), x in ((_box(HUMAN, 1), op), (_box(WALL, 1), env))
-    ]
+    stretch = [c + 1.001 * (x - c) for (c, _), x in ((_box(HUMAN, 1), op), (_box(WALL, 1), env))]
     assert _closed_loop_rightmost(sys, *stretch) > 0
     # 0.999 x: sampling plus local optimization of the rightmost pole finds no instability.
     rng = np.random.default_rng(case)

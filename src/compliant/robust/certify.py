@@ -33,6 +33,7 @@ from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
     "CertifiedSearch",
+    "FactoredModalForm",
     "ModalForm",
     "certified_minimum",
     "excluded",
@@ -101,6 +102,11 @@ class ModalForm:
         scale = np.abs(Y).max(axis=(1, 2, 3))
         acc = ACCURACY_SAFETY * miss.max(axis=(1, 2, 3)) + 1e-13 * scale
         return cls(lam, R, C @ B, acc)
+
+    @property
+    def size(self) -> int:
+        """Number of two-ports P."""
+        return self.poles.shape[0]
 
     def subset(self, index: NDArray) -> ModalForm:
         """The forms of the two-ports ``index``."""
@@ -190,6 +196,273 @@ def _interval_sums(lam: NDArray, R: NDArray, lo: NDArray, hi: NDArray) -> tuple[
     mod = np.abs(inv)
     rest = ((mod * mod * mod) / np.hypot(lam.real, gap)) @ np.abs(R)
     return centre, h * first + h * h * second + h * h * h * rest
+
+
+def _modal_terms(
+    lam: NDArray, R: NDArray, lo: NDArray, hi: NDArray
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Taylor terms of f(ω) = Σᵢ Rᵢ/(jω − λᵢ) over the intervals [lo, hi].
+
+    f(ω) = f₀ + δ f₁ + δ² f₂ + r with δ = ω − ω_c and |r| ≤ h³ E (h the half-width), from
+    1/(jω − λ) = 1/a − jδ/a² − δ²/a³ + (jδ)³/(a³ (jω − λ)) with a = jω_c − λ; the terms are
+    summed over the modes before any modulus is taken.
+
+    Parameters
+    ----------
+    lam, R : ndarray
+        Either shared poles (N,) with residues (N, m), or per-interval poles (n, N) with
+        scalar residues (n, N).
+    lo, hi : ndarray, shape (n,)
+        Interval ends (rad/s), 0 < lo < hi.
+
+    Returns
+    -------
+    f0, f1, f2 : ndarray, complex, shape (n, m) or (n,)
+    E : ndarray, same shape, real
+    """
+    wc = 0.5 * (lo + hi)
+    inv = 1.0 / (1j * wc[:, None] - lam)
+    inv2 = inv * inv
+    gap = np.maximum(np.maximum(lo[:, None] - lam.imag, lam.imag - hi[:, None]), 0.0)
+    with np.errstate(divide="ignore"):
+        bound = np.abs(inv) ** 3 / np.hypot(lam.real, gap)
+    if lam.ndim == 1:
+        return inv @ R, -1j * (inv2 @ R), -((inv2 * inv) @ R), bound @ np.abs(R)
+    return (
+        (inv * R).sum(axis=-1),
+        -1j * (inv2 * R).sum(axis=-1),
+        -(inv2 * inv * R).sum(axis=-1),
+        (bound * np.abs(R)).sum(axis=-1),
+    )
+
+
+def _unique_intervals(lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """Distinct (lo, hi) pairs and the index of each interval among them."""
+    pairs, inverse = np.unique(lo + 1j * hi, return_inverse=True)
+    return pairs.real, pairs.imag, inverse.reshape(-1)
+
+
+@dataclass(frozen=True)
+class FactoredModalForm:
+    """Y(s) = Y₀(s) + n(s) g(s)ᵀ for a grid of regulators on one robot.
+
+    The regulator-independent part H = [Y₀ | n] (2×3: the two force ports and the desired
+    velocity of the regulator path) has one modal form shared by all two-ports; only the
+    regulators g = (g_o, g_e) (SISO, proper) differ. An interval bound then costs the shared
+    modal sums once per distinct interval and a few operations per two-port: the Taylor terms
+    of Y follow from those of H and g by the product rule (summed before the modulus, as in
+    :meth:`ModalForm.interval`), and only the third-order remainder is bounded term by term.
+
+    Attributes
+    ----------
+    poles : ndarray, shape (N,), complex
+        Poles of H.
+    residues : ndarray, shape (N, 2, 3), complex
+    feedthrough : ndarray, shape (2, 3)
+        C B of H (the limit of s H(s)).
+    accuracy : float
+        Entrywise bound on the disagreement of H's modal form with the model's H on the
+        check grid, times :data:`ACCURACY_SAFETY`.
+    regulator_poles, regulator_residues : tuple of two ndarrays, shape (P, r_j)
+        Modal forms g_j(s) = d_j + Σ Rᵢ/(s − λᵢ) of the operator (j = 0) and environment
+        (j = 1) regulators of the P two-ports.
+    regulator_feedthrough, regulator_accuracy : tuple of two ndarrays, shape (P,)
+        d_j and the checked accuracy of g_j's modal form.
+    """
+
+    poles: NDArray
+    residues: NDArray
+    feedthrough: NDArray
+    accuracy: float
+    regulator_poles: tuple[NDArray, NDArray]
+    regulator_residues: tuple[NDArray, NDArray]
+    regulator_feedthrough: tuple[NDArray, NDArray]
+    regulator_accuracy: tuple[NDArray, NDArray]
+
+    @classmethod
+    def from_factors(
+        cls,
+        A: NDArray,
+        B: NDArray,
+        C: NDArray,
+        regulators: tuple[tuple[NDArray, ...], tuple[NDArray, ...]],
+        omega: NDArray,
+        H: NDArray,
+        g: tuple[NDArray, NDArray],
+    ) -> FactoredModalForm:
+        """Modal forms of H = C (sI − A)⁻¹ B and of the regulators, checked on ``omega``.
+
+        Parameters
+        ----------
+        A, B, C : ndarray, shapes (N, N), (N, 3), (2, N)
+            Realization of H = [Y₀ | n] (strictly proper).
+        regulators : pair of (A_g, B_g, C_g, D_g)
+            Batched realizations of g_o and g_e, shapes (P, r, r), (P, r, 1), (P, 1, r),
+            (P, 1, 1).
+        omega : ndarray, shape (n_omega,)
+            Check frequencies (rad/s).
+        H : ndarray, shape (n_omega, 2, 3)
+            The model's H on ``omega``.
+        g : pair of ndarray, shape (P, n_omega)
+            The regulators' responses on ``omega``.
+        """
+        lam, V = np.linalg.eig(A)
+        WB = np.linalg.solve(V, B.astype(complex))
+        R = (C @ V).T[:, :, None] * WB[:, None, :]
+        inv = 1.0 / (1j * omega[:, None] - lam)
+        miss = np.abs(np.einsum("kn,nij->kij", inv, R) - H).max(initial=0.0)
+        acc = ACCURACY_SAFETY * miss + 1e-13 * np.abs(H).max(initial=0.0)
+        poles, residues, feed, accuracy = [], [], [], []
+        for (Ag, Bg, Cg, Dg), resp in zip(regulators, g, strict=True):
+            mu, U = np.linalg.eig(Ag)
+            res = (Cg @ U)[:, 0, :] * np.linalg.solve(U, Bg.astype(complex))[:, :, 0]
+            d = Dg[:, 0, 0].astype(float)
+            modal = d[:, None] + (
+                res[:, None, :] / (1j * omega[None, :, None] - mu[:, None, :])
+            ).sum(-1)
+            scale = np.abs(resp).max(axis=-1)
+            poles.append(mu)
+            residues.append(res)
+            feed.append(d)
+            accuracy.append(ACCURACY_SAFETY * np.abs(modal - resp).max(axis=-1) + 1e-13 * scale)
+        return cls(
+            lam, R, C @ B, float(acc), tuple(poles), tuple(residues), tuple(feed), tuple(accuracy)
+        )
+
+    @property
+    def size(self) -> int:
+        """Number of two-ports P."""
+        return self.regulator_feedthrough[0].shape[0]
+
+    def subset(self, index: NDArray) -> FactoredModalForm:
+        """The forms of the two-ports ``index`` (H is shared)."""
+        pick = lambda xs: tuple(x[index] for x in xs)  # noqa: E731
+        return FactoredModalForm(
+            self.poles,
+            self.residues,
+            self.feedthrough,
+            self.accuracy,
+            pick(self.regulator_poles),
+            pick(self.regulator_residues),
+            pick(self.regulator_feedthrough),
+            pick(self.regulator_accuracy),
+        )
+
+    def _regulator(self, j: int, p: NDArray, omega: NDArray) -> NDArray:
+        lam, R = self.regulator_poles[j][p], self.regulator_residues[j][p]
+        return self.regulator_feedthrough[j][p] + (R / (1j * omega[:, None] - lam)).sum(-1)
+
+    def at(self, p: NDArray, omega: NDArray) -> NDArray:
+        """Y(jω) of two-ports ``p`` at frequencies ``omega`` (both shape (n,)); (n, 2, 2)."""
+        unique, inverse = np.unique(omega, return_inverse=True)
+        H = (1.0 / (1j * unique[:, None] - self.poles)) @ self.residues.reshape(-1, 6)
+        H = H.reshape(-1, 2, 3)[inverse.reshape(-1)]
+        g = np.stack([self._regulator(j, p, omega) for j in (0, 1)], axis=-1)
+        return H[:, :, :2] + H[:, :, 2, None] * g[:, None, :]
+
+    def _combine(
+        self, Ht: tuple[NDArray, ...], gt: tuple[NDArray, ...], eps_g: NDArray, h: NDArray
+    ) -> tuple[NDArray, NDArray]:
+        """Centre and radius of Y from the Taylor terms of H (k, 2, 3) and g (k, 2).
+
+        Y₀'s own terms and the product n gᵀ: centre and first-order term exact (summed before
+        the modulus); the second-order term |Y₂| ≤ |Y₀₂| + Σ_{a+b=2} |n_a||g_b| and the
+        remainder of the product (n₁g₂ + n₂g₁)δ³ + n₂g₂δ⁴ + r_n g + n_poly r_g in moduli.
+        """
+        H0, H1, H2, EH = Ht
+        g0, g1, g2, Eg = gt
+        n0, n1 = H0[:, :, 2], H1[:, :, 2]
+        N0, N1, N2, En = np.abs(n0), np.abs(n1), np.abs(H2[:, :, 2]), EH[:, :, 2]
+        G0, G1, G2 = np.abs(g0), np.abs(g1), np.abs(g2)
+        hh = h[:, None]
+        h = h[:, None, None]
+        outer = lambda n, g: n[:, :, None] * g[:, None, :]  # noqa: E731
+        centre = H0[:, :, :2] + outer(n0, g0)
+        Y1 = H1[:, :, :2] + outer(n1, g0) + outer(n0, g1)
+        g_max = G0 + hh * (G1 + hh * (G2 + hh * Eg))
+        n_poly = N0 + hh * (N1 + hh * N2)
+        second = np.abs(H2[:, :, :2]) + outer(N2, G0) + outer(N1, G1) + outer(N0, G2)
+        third = (
+            EH[:, :, :2]
+            + outer(N1, G2)
+            + outer(N2, G1)
+            + h * outer(N2, G2)
+            + outer(En, g_max)
+            + outer(n_poly, Eg)
+        )
+        eps_h = self.accuracy
+        acc = eps_h * (1.0 + g_max + eps_g)[:, None, :] + outer(n_poly + hh**3 * En, eps_g)
+        radius = h * (np.abs(Y1) + h * (second + h * third)) + 2.0 * acc
+        return centre, radius
+
+    def _regulator_terms(self, p: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
+        terms = []
+        for j in (0, 1):
+            lam, R = self.regulator_poles[j][p], self.regulator_residues[j][p]
+            f0, f1, f2, E = _modal_terms(lam, R, lo, hi)
+            terms.append((f0 + self.regulator_feedthrough[j][p], f1, f2, E))
+        return tuple(np.stack([t[i] for t in terms], axis=-1) for i in range(4))
+
+    def _accuracy(self, p: NDArray) -> NDArray:
+        return np.stack([self.regulator_accuracy[j][p] for j in (0, 1)], axis=-1)
+
+    def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
+        """Centre value and entrywise radius of Y(jω) over ω ∈ [lo, hi], per interval.
+
+        As :meth:`ModalForm.interval`; H's terms are computed once per distinct interval.
+        """
+        ulo, uhi, inverse = _unique_intervals(lo, hi)
+        R = self.residues.reshape(-1, 6)
+        Ht = tuple(t.reshape(-1, 2, 3)[inverse] for t in _modal_terms(self.poles, R, ulo, uhi))
+        gt = self._regulator_terms(p, lo, hi)
+        return self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi - lo))
+
+    def grid_interval(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
+        """As :meth:`interval` for the same intervals on every two-port; (P, n, 2, 2)."""
+        P, n = self.size, lo.size
+        R = self.residues.reshape(-1, 6)
+        Ht = tuple(
+            np.tile(t.reshape(-1, 2, 3), (P, 1, 1)) for t in _modal_terms(self.poles, R, lo, hi)
+        )
+        p = np.repeat(np.arange(P), n)
+        lo_k, hi_k = np.tile(lo, P), np.tile(hi, P)
+        gt = self._regulator_terms(p, lo_k, hi_k)
+        centre, radius = self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi_k - lo_k))
+        return centre.reshape(P, n, 2, 2), radius.reshape(P, n, 2, 2)
+
+    def tail(self, lo: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
+        """Value at s = ∞ and radius of s·Y(s) over s = jω, ω ∈ [Ω, ∞).
+
+        s Y = s Y₀ + (s n) gᵀ with s H bounded as in :meth:`ModalForm.tail` and
+        |g_j(jω) − d_j| ≤ Σᵢ |Rᵢ| / dᵢ, dᵢ = min_{ω ≥ Ω} |jω − λᵢ|.
+        """
+        lam, R = self.poles, self.residues.reshape(-1, 6)
+        cab = np.abs((lam + 0j) @ R)
+        above = np.maximum(lam.imag, lo[:, None])
+        d = np.hypot(lam.real, above - lam.imag)
+        rest = (np.abs(lam) ** 2 / d) @ np.abs(R)
+        mismatch = np.abs(self.feedthrough.reshape(6) - R.sum(axis=0))
+        rH = ((cab + rest) / lo[:, None] + mismatch + 2.0 * self.accuracy * lo[:, None]).reshape(
+            -1, 2, 3
+        )
+        CB = self.feedthrough
+        rg, dg = [], []
+        for j in (0, 1):
+            mu, res = self.regulator_poles[j][p], self.regulator_residues[j][p]
+            above = np.maximum(mu.imag, lo[:, None])
+            dist = np.hypot(mu.real, above - mu.imag)
+            rg.append((np.abs(res) / dist).sum(-1) + self.regulator_accuracy[j][p])
+            dg.append(self.regulator_feedthrough[j][p])
+        rg, dg = np.stack(rg, axis=-1), np.stack(dg, axis=-1)
+        n_c, n_r = CB[None, :, 2], rH[:, :, 2]
+        centre = CB[None, :, :2] + n_c[:, :, None] * dg[:, None, :]
+        radius = (
+            rH[:, :, :2]
+            + np.abs(n_c)[:, :, None] * rg[:, None, :]
+            + n_r[:, :, None] * np.abs(dg)[:, None, :]
+            + n_r[:, :, None] * rg[:, None, :]
+        )
+        return centre.astype(complex), radius
 
 
 def hull_rectangle(
@@ -466,7 +739,7 @@ def _excluded_grid(
     environment: UncertainImpedance,
 ) -> NDArray:
     """Exclusion of every grid interval of every two-port, shape (P, n_omega − 1)."""
-    P, n = form.poles.shape[0], grid.size - 1
+    P, n = form.size, grid.size - 1
     out = np.zeros((P, n), dtype=bool)
     rows = max(1, BLOCK // n)
     for start in range(0, P, rows):

@@ -25,46 +25,70 @@ def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
         return (np.abs(d.real) <= a) & (np.abs(d.imag) <= b)
 
 
-def _arc_meets_side(
-    A: NDArray,
-    B: NDArray,
-    C: NDArray,
-    E: NDArray,
-    level: NDArray,
-    lo: NDArray,
-    hi: NDArray,
-    imaginary: bool,
-) -> tuple[NDArray, NDArray]:
-    """Whether w(t) = (A + B t)/(C + E t), t ∈ [0, 1], meets {Re w = level, Im w ∈ [lo, hi]}.
+#: Elements per block of the exact test (bounds the memory of its 16 stacked crossings).
+SEARCH_BLOCK = 1024
 
-    ``imaginary=True`` swaps the roles: {Im w = level, Re w ∈ [lo, hi]}. Also returns the arc
-    parameter t of a meeting point (NaN where there is none).
+
+def _arc_crossings(
+    A: NDArray, B: NDArray, C: NDArray, E: NDArray, center: NDArray, a: NDArray, b: NDArray
+) -> tuple[NDArray, NDArray]:
+    """Where the arcs w(t) = (A + B t)/(C + E t), t ∈ [0, 1], meet the sides of a rectangle.
+
+    With N(t) D̄(t) = n₀ + n₁ t + n₂ t² (N = A + B t, D = C + E t) and
+    |D(t)|² = d₀ + d₁ t + d₂ t², a side {Re w = L, Im w ∈ [lo, hi]} is met at the roots in
+    [0, 1] of Re(n(t)) − L |D(t)|² = 0 where lo |D|² ≤ Im(n(t)) ≤ hi |D|² (and likewise with
+    Re and Im exchanged): real quadratics, no complex division.
+
+    Parameters
+    ----------
+    A, B, C, E : ndarray, complex, shape (k, n)
+        k arcs for each of n problems.
+    center, a, b : ndarray, shape (n,)
+        The rectangle (centre, real and imaginary half-widths).
+
+    Returns
+    -------
+    hit : ndarray of bool, shape (k, 4, n)
+        Arc × side (Re = left, Im = bottom, Re = right, Im = top) crossings.
+    t : ndarray, shape (k, 4, n)
+        An arc parameter of the crossing (NaN where there is none).
     """
-    n0, n1, n2 = A * np.conj(C), A * np.conj(E) + B * np.conj(C), B * np.conj(E)
-    part = np.imag if imaginary else np.real
-    q2 = part(n2) - level * np.abs(E) ** 2
-    q1 = part(n1) - 2.0 * level * np.real(C * np.conj(E))
-    q0 = part(n0) - level * np.abs(C) ** 2
+    n0 = A * np.conj(C)
+    n1 = A * np.conj(E) + B * np.conj(C)
+    n2 = B * np.conj(E)
+    d0, d1, d2 = np.abs(C) ** 2, 2.0 * np.real(C * np.conj(E)), np.abs(E) ** 2
+    # Sides in the order (sign −1: Re, Im), (sign +1: Re, Im).
+    level = np.stack([center.real - a, center.imag - b, center.real + a, center.imag + b])[
+        None
+    ]  # (1, 4, n)
+    lo = np.stack([center.imag - b, center.real - a] * 2)[None]
+    hi = np.stack([center.imag + b, center.real + a] * 2)[None]
+    re_im = lambda x: np.stack([x.real, x.imag, x.real, x.imag], axis=1)  # noqa: E731
+    im_re = lambda x: np.stack([x.imag, x.real, x.imag, x.real], axis=1)  # noqa: E731
+    d0, d1, d2 = (x[:, None] for x in (d0, d1, d2))
+    q2 = re_im(n2) - level * d2
+    q1 = re_im(n1) - level * d1
+    q0 = re_im(n0) - level * d0
     scale = np.maximum(np.maximum(np.abs(q2), np.abs(q1)), np.abs(q0))
     tiny = scale == 0
     quad = np.abs(q2) > 1e-12 * np.where(tiny, 1.0, scale)
-    disc = q1**2 - 4.0 * q2 * q0
+    disc = q1 * q1 - 4.0 * q2 * q0
     with np.errstate(invalid="ignore", divide="ignore"):
         root = np.sqrt(np.where(disc >= 0, disc, np.nan))
         # Numerically stable roots of q2 t² + q1 t + q0.
         qq = -0.5 * (q1 + np.copysign(root, q1))
         t_a = np.where(quad, qq / q2, -q0 / q1)
         t_b = np.where(quad, q0 / qq, np.nan)
-    hit = np.zeros(np.shape(A), dtype=bool)
-    where = np.full(np.shape(A), np.nan)
+    o0, o1, o2 = im_re(n0), im_re(n1), im_re(n2)
+    hit = np.zeros(q0.shape, dtype=bool)
+    where = np.full(q0.shape, np.nan)
     for t in (t_a, t_b):
-        ok = np.isfinite(t) & (t >= 0.0) & (t <= 1.0) & ~tiny
-        den = C + E * np.where(ok, t, 0.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            w = (A + B * np.where(ok, t, 0.0)) / den
-        other = np.real(w) if imaginary else np.imag(w)
         with np.errstate(invalid="ignore"):
-            found = ok & (np.abs(den) > 0) & (other >= lo) & (other <= hi)
+            ok = (t >= 0.0) & (t <= 1.0) & ~tiny
+        t = np.where(ok, t, 0.0)
+        den = d0 + t * (d1 + t * d2)
+        other = o0 + t * (o1 + t * o2)
+        found = ok & (den > 0) & (other >= lo * den) & (other <= hi * den)
         where = np.where(found & ~hit, t, where)
         hit |= found
     return hit, where
@@ -133,9 +157,31 @@ def _search(
     a_e: NDArray,
     b_e: NDArray,
 ) -> tuple[NDArray, NDArray, NDArray]:
-    y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e = np.broadcast_arrays(
-        y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e
-    )
+    args = np.broadcast_arrays(y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e)
+    shape = args[0].shape
+    flat = [np.ravel(x) for x in args]
+    n = flat[0].size
+    hit = np.zeros(n, dtype=bool)
+    z_o = np.full(n, np.nan + 0j)
+    z_e = np.full(n, np.nan + 0j)
+    for start in range(0, n, SEARCH_BLOCK):
+        sl = slice(start, start + SEARCH_BLOCK)
+        hit[sl], z_o[sl], z_e[sl] = _search_block(*(x[sl] for x in flat))
+    return hit.reshape(shape), z_o.reshape(shape), z_e.reshape(shape)
+
+
+def _search_block(
+    y_oo: NDArray,
+    y_ee: NDArray,
+    det_y: NDArray,
+    center_o: NDArray,
+    a_o: NDArray,
+    b_o: NDArray,
+    center_e: NDArray,
+    a_e: NDArray,
+    b_e: NDArray,
+) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_search` on 1-D arrays: two containments, then the 16 arc-side crossings."""
     nan = np.full(y_oo.shape, np.nan + 0j)
     # Containment 1: the centre of R_e maps into R_o (M(z) = −(1 + Y_ee z)/(Y_oo + det z)).
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -143,33 +189,31 @@ def _search(
     hit = _inside(m_center, center_o, a_o, b_o)
     z_o = np.where(hit, m_center, nan)
     z_e = np.where(hit, center_e, nan)
-    corners = [
-        center_o + sx * a_o + 1j * sy * b_o for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
-    ]
+    signs = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+    P = center_o + signs[:, :1] * a_o + 1j * signs[:, 1:] * b_o  # corners, (4, n)
+    D = np.roll(P, -1, axis=0) - P
+    # Containment 2: a corner of R_o maps (through M⁻¹) into R_e; it lies on ∂W.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w_p = -(1.0 + y_oo * P) / (y_ee + det_y * P)
     for k in range(4):
-        P, Q = corners[k], corners[(k + 1) % 4]
-        # Containment 2: a corner of R_o maps (through M⁻¹) into R_e; it lies on ∂W.
-        with np.errstate(invalid="ignore", divide="ignore"):
-            w_p = -(1.0 + y_oo * P) / (y_ee + det_y * P)
-        new = _inside(w_p, center_e, a_e, b_e) & ~hit
-        z_o, z_e = np.where(new, P, z_o), np.where(new, w_p, z_e)
+        new = _inside(w_p[k], center_e, a_e, b_e) & ~hit
+        z_o, z_e = np.where(new, P[k], z_o), np.where(new, w_p[k], z_e)
         hit |= new
-        D = Q - P
-        A, B = -(1.0 + y_oo * P), -y_oo * D
-        C, E = y_ee + det_y * P, det_y * D
-        for sign in (-1.0, 1.0):
-            for imaginary, level, lo, hi in (
-                (False, center_e.real + sign * a_e, center_e.imag - b_e, center_e.imag + b_e),
-                (True, center_e.imag + sign * b_e, center_e.real - a_e, center_e.real + a_e),
-            ):
-                found, t = _arc_meets_side(A, B, C, E, level, lo, hi, imaginary=imaginary)
-                new = found & ~hit
-                tt = np.where(new, t, 0.0)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    w_t = (A + B * tt) / (C + E * tt)
-                z_o, z_e = np.where(new, P + D * tt, z_o), np.where(new, w_t, z_e)
-                hit |= found
-    return hit, z_o, z_e
+    A, B = -(1.0 + y_oo * P), -y_oo * D
+    C, E = y_ee + det_y * P, det_y * D
+    found, t = _arc_crossings(A, B, C, E, center_e, a_e, b_e)
+    found = found.reshape(16, -1)
+    first = np.argmax(found, axis=0)
+    new = found.any(axis=0) & ~hit
+    cols = np.arange(y_oo.size)
+    edge = first // 4
+    tt = np.where(new, t.reshape(16, -1)[first, cols], 0.0)
+    Pk, Dk = P[edge, cols], D[edge, cols]
+    Ak, Bk, Ck, Ek = A[edge, cols], B[edge, cols], C[edge, cols], E[edge, cols]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w_t = (Ak + Bk * tt) / (Ck + Ek * tt)
+    z_o, z_e = np.where(new, Pk + Dk * tt, z_o), np.where(new, w_t, z_e)
+    return hit | new, z_o, z_e
 
 
 def disks_may_meet(

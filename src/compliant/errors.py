@@ -17,14 +17,19 @@ __all__ = [
     "GridLimitedWarning",
     "ImproperRegulatorError",
     "InputTypeError",
+    "NoSetPointError",
     "NonFiniteError",
     "NotPositiveDefiniteError",
     "ParameterError",
     "PoleCollisionError",
     "RecoveryNotGuaranteedWarning",
     "ShapeError",
+    "SingularConfigurationWarning",
     "SingularEigenvectorMatrixError",
     "SingularMatrixError",
+    "StudyIncompleteError",
+    "StudySpecError",
+    "StudyStoreError",
     "URDFNotFoundError",
     "URDFParseError",
     "UncontrollableError",
@@ -179,3 +184,57 @@ class URDFParseError(CompliantError):
 class UnreachableTargetError(CompliantError):
     """Inverse kinematics or a configuration search found no configuration that meets its
     target (a frame pose, a Cartesian compliance) within tolerance and the joint limits."""
+
+
+class StudySpecError(CompliantError):
+    """A study specification (a TOML file or a :class:`~compliant.study.StudySpec`) is
+    malformed: a syntax error, an unknown or missing field, a value of the wrong type or out of
+    range.
+
+    Attributes
+    ----------
+    field : str or None
+        Dotted path of the offending field in the file, e.g. ``"structures[0].gain.points"``.
+    line : int or None
+        1-based line of that field in the file (of its table when the field is missing);
+        ``None`` for a specification built in Python.
+    source : str or None
+        The file the specification was read from.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        field: str | None = None,
+        line: int | None = None,
+        source: str | None = None,
+    ) -> None:
+        self.reason = message
+        self.field = field
+        self.line = line
+        self.source = source
+        where = ":".join(str(x) for x in (source, line) if x is not None)
+        text = f"{field}: {message}" if field else message
+        super().__init__(f"{where}: {text}" if where else text)
+
+
+class StudyStoreError(CompliantError):
+    """A results directory cannot hold a study's results: it was written by a different
+    specification, is not a study store, or another run is using it."""
+
+
+class StudyIncompleteError(StudyStoreError):
+    """A study's results are asked for before every unit of the study has finished."""
+
+
+class NoSetPointError(ParameterError):
+    """A step response has no finite steady state to measure the ITAE error against (seed 000,
+    eqs. 2.22 and 2.25): a pole at s = 0 that no zero cancels (integral action makes an open
+    two-port's velocity ramp under a constant force), or a pole on the imaginary axis or in
+    the right half-plane. The message names the poles or the ramp's slope."""
+
+
+class SingularConfigurationWarning(UserWarning):
+    """A robot configuration is (near) singular for a port: a port Jacobian has lost a
+    direction of motion, so the two-port along that direction is not to be trusted."""

@@ -14,6 +14,7 @@ import ctypes
 import os
 import sys
 import tempfile
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -28,9 +29,12 @@ from compliant.errors import (
     ConfigurationError,
     FrameNotFoundError,
     ParameterError,
+    SingularConfigurationWarning,
+    UnstableModelError,
     URDFNotFoundError,
     URDFParseError,
 )
+from compliant.robots.joint_loop import unstable_joint_loops
 
 __all__ = [
     "ElasticJointLinearization",
@@ -41,6 +45,10 @@ __all__ = [
 
 
 _T = TypeVar("_T")
+
+#: A port Jacobian whose smallest singular value is below this fraction of its largest marks
+#: a singular configuration (the Cartesian ports lose a direction of motion).
+SINGULARITY_RTOL = 1e-3
 
 
 @contextlib.contextmanager
@@ -455,9 +463,17 @@ class ElasticJointRobot:
         """
         qa = self.check_configuration(q)
         g = self.gains
+        M = self.mass_matrix(qa)
+        self._check_joint_loops(np.diag(M))
+        jacobians = {
+            port: self.frame_jacobian(qa, getattr(self.frames, port))
+            for port in ("operator", "end_effector", "wrist_center")
+        }
+        for port in ("end_effector", "wrist_center"):
+            self._warn_if_singular(jacobians[port], port, qa)
         return ElasticJointLinearization(
             q=qa,
-            M=self.mass_matrix(qa),
+            M=M,
             D1=np.diag(self.damping),
             D2=np.zeros((self.n, self.n)),
             K=np.diag(self.stiffness),
@@ -467,7 +483,43 @@ class ElasticJointRobot:
             KT=np.diag(g.KT),
             KS=np.diag(g.KS),
             gravity_stiffness=self.gravity_stiffness(qa),
-            J_operator=self.frame_jacobian(qa, self.frames.operator),
-            J_end_effector=self.frame_jacobian(qa, self.frames.end_effector),
-            J_wrist_center=self.frame_jacobian(qa, self.frames.wrist_center),
+            J_operator=jacobians["operator"],
+            J_end_effector=jacobians["end_effector"],
+            J_wrist_center=jacobians["wrist_center"],
         )
+
+    def _check_joint_loops(self, link_inertia: NDArray) -> None:
+        """Refuse joint loops that are unstable on their own (a(s) of each joint)."""
+        g = self.gains
+        gains = np.stack([g.KP, g.KD, g.KT, g.KS], axis=-1)
+        bad = unstable_joint_loops(
+            link_inertia, self.rotor_inertia, self.stiffness, self.damping, gains
+        )
+        if bad:
+            listed = "; ".join(
+                f"joint {i + 1} ({self.model.names[i + 1]}): rightmost pole "
+                f"{roots[np.argmax(roots.real)]:.4g}"
+                for i, roots in bad
+            )
+            raise UnstableModelError(
+                f"the joint controller leaves joint loops unstable on their own ({listed}); "
+                "each joint's loop (link inertia M_ii(q), rotor inertia, spring, damper and "
+                "the gains K_P, K_D, K_T, K_S, seed 000 eqs. 2.37–2.41) must be asymptotically "
+                "stable: raise K_D or K_S, or design the gains with design_joint_gains"
+            )
+
+    def _warn_if_singular(self, J: NDArray, port: str, q: NDArray) -> None:
+        """Warn when the Jacobian of ``port`` loses a direction at ``q``."""
+        sigma = np.linalg.svd(J, compute_uv=False)
+        ratio = sigma[-1] / sigma[0] if sigma[0] > 0 else 0.0
+        if ratio < SINGULARITY_RTOL:
+            frame = getattr(self.frames, port)
+            warnings.warn(
+                SingularConfigurationWarning(
+                    f"the configuration q = {np.round(q, 4).tolist()} is singular for the "
+                    f"{port.replace('_', '-')} frame {frame!r}: its Jacobian's smallest "
+                    f"singular value is {ratio:.2g} of its largest (below {SINGULARITY_RTOL:g}), "
+                    "so the two-port's response along that direction is unreliable"
+                ),
+                stacklevel=3,
+            )

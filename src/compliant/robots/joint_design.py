@@ -1,14 +1,8 @@
 """Joint-controller gains by pole placement on the single-joint elastic model.
 
-For joint i the model takes the link inertia M = M_ii(q), the rotor inertia B, the spring
-K and the damper D₁ of Spong's model (seed 000, eqs. 2.37–2.38) with the joint controller
-τ_m = −K_P (θ − θ_d) − K_D θ̇ − K_T τ − K_S τ̇, τ = K (θ − q) (eqs. 2.40–2.41). Its
-closed-loop characteristic polynomial
-
-a(s) = M B s⁴ + [M(K_D + D₁ + K K_S) + D₁ B] s³ + [M(K_P + K(1 + K_T)) + D₁ K_D + K B] s²
-       + (D₁ K_P + K K_D) s + K K_P
-
-is linear in the four gains, so prescribed poles give a linear system for them.
+The closed-loop characteristic polynomial a(s) of one joint (:mod:`compliant.robots.joint_loop`,
+seed 000, eqs. 2.37–2.41) is linear in the four gains, so prescribed poles give a linear
+system for them.
 """
 
 from __future__ import annotations
@@ -20,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from compliant.errors import ParameterError
 from compliant.robots.elastic_joint import ElasticJointRobot, JointControllerGains
+from compliant.robots.joint_loop import coefficient_map, joint_loop_polynomial
 
 __all__ = [
     "JointGainDesign",
@@ -55,52 +50,6 @@ class JointGainDesign:
     mode_frequency_hz: NDArray
     active_damping: NDArray
     closed_loop_poles: NDArray
-
-
-def _coefficient_map(M: float, B: float, K: float, D1: float) -> tuple[NDArray, NDArray]:
-    """a(s) coefficients (s⁴ … s⁰) as c0 + A g with g = (K_P, K_D, K_T, K_S)."""
-    c0 = np.array([M * B, M * D1 + D1 * B, M * K + K * B, 0.0, 0.0])
-    A = np.array(
-        [
-            [0.0, 0.0, 0.0, 0.0],
-            [0.0, M, 0.0, M * K],
-            [M, D1, M * K, 0.0],
-            [D1, K, 0.0, 0.0],
-            [K, 0.0, 0.0, 0.0],
-        ]
-    )
-    return c0, A
-
-
-def joint_loop_polynomial(
-    link_inertia: float,
-    rotor_inertia: float,
-    stiffness: float,
-    damping: float,
-    gains: ArrayLike,
-) -> NDArray:
-    """Closed-loop characteristic polynomial of one elastic joint (eqs. 2.37–2.41).
-
-    Parameters
-    ----------
-    link_inertia : float
-        Link-side inertia M_ii (kg·m²).
-    rotor_inertia : float
-        Rotor inertia B reflected to the link side (kg·m²).
-    stiffness : float
-        Joint stiffness K (N·m/rad).
-    damping : float
-        Joint damping D₁ (N·m·s/rad).
-    gains : array_like, shape (4,)
-        (K_P (N·m/rad), K_D (N·m·s/rad), K_T (–), K_S (s)).
-
-    Returns
-    -------
-    ndarray, shape (5,)
-        Coefficients of a(s), highest power first (numpy.roots order).
-    """
-    c0, A = _coefficient_map(link_inertia, rotor_inertia, stiffness, damping)
-    return c0 + A @ np.asarray(gains, dtype=float)
 
 
 def joint_loop_poles(
@@ -231,7 +180,7 @@ def design_joint_gains(
     remainder = _quadratic_remainder_map(w_s, slow_pair_damping)
     G = np.zeros((robot.n, 4))
     for i in range(robot.n):
-        c0, A = _coefficient_map(M[i], B[i], K[i], D1[i])
+        c0, A = coefficient_map(M[i], B[i], K[i], D1[i])
         if active[i]:
             w_r = 2 * np.pi * f_r[i]
             target = M[i] * B[i] * np.polymul(slow, [1.0, 2 * mode_damping * w_r, w_r**2])

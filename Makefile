@@ -8,7 +8,7 @@ PYTEST_ARGS ?=
 # Lint only the source trees that exist (bench/ may be absent in a fresh clone).
 LINT_PATHS := $(wildcard src tests bench)
 
-.PHONY: venv test demo lint bench clean
+.PHONY: venv test demo lint docs bench clean
 
 # Create the virtual environment if it does not exist yet.
 $(VPY):
@@ -17,7 +17,7 @@ $(VPY):
 
 # (Re)install the package and pinned dependencies whenever the metadata or lock changes.
 $(STAMP): $(VPY) pyproject.toml constraints.txt
-	$(VPY) -m pip install -c constraints.txt -e ".[dev]"
+	$(VPY) -m pip install -c constraints.txt -e ".[dev,docs]"
 	touch $@
 
 $(VENV): $(STAMP)
@@ -35,6 +35,10 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check $(LINT_PATHS)
 	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 
+# The documentation site (mkdocs-material, API reference from the docstrings) into site/.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 bench: $(STAMP)
 	@set -e; found=0; \
 	for f in bench/bench_*.py; do \
@@ -46,6 +50,6 @@ bench: $(STAMP)
 	if [ "$$found" -eq 0 ]; then echo "no bench/bench_*.py files found"; fi
 
 clean:
-	rm -rf $(VENV) out build dist .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) out site build dist .pytest_cache .ruff_cache .hypothesis
 	find . -name '__pycache__' -type d -prune -exec rm -rf {} +
 	find . -name '*.egg-info' -type d -prune -exec rm -rf {} +

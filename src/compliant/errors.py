@@ -23,7 +23,10 @@ __all__ = [
     "ParameterError",
     "PoleCollisionError",
     "RecoveryNotGuaranteedWarning",
+    "ReportInputError",
+    "ScheduleError",
     "ShapeError",
+    "SimulationError",
     "SingularConfigurationWarning",
     "SingularEigenvectorMatrixError",
     "SingularMatrixError",
@@ -214,7 +217,10 @@ class StudySpecError(CompliantError):
         self.field = field
         self.line = line
         self.source = source
-        where = ":".join(str(x) for x in (source, line) if x is not None)
+        if source is not None:
+            where = source if line is None else f"{source}:{line}"
+        else:
+            where = "" if line is None else f"line {line}"
         text = f"{field}: {message}" if field else message
         super().__init__(f"{where}: {text}" if where else text)
 
@@ -238,3 +244,21 @@ class NoSetPointError(ParameterError):
 class SingularConfigurationWarning(UserWarning):
     """A robot configuration is (near) singular for a port: a port Jacobian has lost a
     direction of motion, so the two-port along that direction is not to be trusted."""
+
+
+class ScheduleError(CompliantError):
+    """A gain schedule cannot be fitted, read or applied: too few configurations with an
+    optimum, a malformed schedule file, or a configuration outside the schedule's range of
+    validity."""
+
+
+class SimulationError(CompliantError, RuntimeError):
+    """A time-domain simulation cannot continue: the state became non-finite, or a contact
+    switched more often within one controller sample than allowed (chattering). The message
+    names the time, the contact and what to change (a smaller step, more contact damping).
+    Also a :class:`RuntimeError`."""
+
+
+class ReportInputError(CompliantError):
+    """An output directory cannot be reported: it does not exist, holds no result folder
+    with a ``summary.md``, or a summary names a figure that is not there."""

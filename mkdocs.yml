@@ -45,4 +45,5 @@ nav:
       - Controllers: api/controllers.md
       - Two-port and indices: api/twoport.md
       - Robust stability: api/robust.md
+      - Plots and reports: api/plots.md
       - Errors: api/errors.md

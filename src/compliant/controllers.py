@@ -37,7 +37,15 @@ from compliant.errors import (
     UnsupportedModelError,
 )
 
-__all__ = ["PI", "Admittance", "LeadLag", "RationalRegulator", "Regulator", "as_regulator"]
+__all__ = [
+    "PI",
+    "Admittance",
+    "LeadLag",
+    "RationalRegulator",
+    "RealizationGroup",
+    "Regulator",
+    "as_regulator",
+]
 
 #: A denominator root p is in the open right half-plane when Re p > UNSTABLE_POLE_RTOL · max|p|.
 UNSTABLE_POLE_RTOL = 1e-9
@@ -93,6 +101,75 @@ def _lowest_term(coefficients: NDArray) -> tuple[NDArray, NDArray]:
     order = np.where(nonzero.any(axis=-1), nonzero.argmax(axis=-1), ascending.shape[-1])
     index = np.minimum(order, ascending.shape[-1] - 1)[..., None]
     return order, np.take_along_axis(ascending, index, axis=-1)[..., 0]
+
+
+def _degree(den: NDArray) -> NDArray:
+    """Degree of each denominator row (P, n): the position of its first non-zero entry."""
+    return den.shape[-1] - 1 - np.argmax(den != 0, axis=-1)
+
+
+def _canonical(num: NDArray, den: NDArray, r: int) -> tuple[NDArray, NDArray, NDArray]:
+    """Monic denominators and output rows of the controllable canonical form, degree r.
+
+    For G = b(s)/a(s) with a monic of degree r (a₀ = 1) and b padded to r + 1 coefficients,
+    ẋ = A x + e₁ u with first row of A −(a₁ … a_r) and ones below the diagonal, and
+    y = (b₁ − b₀ a₁, …, b_r − b₀ a_r) x + b₀ u.
+
+    Parameters
+    ----------
+    num, den : ndarray, shapes (P, n_num), (P, n_den)
+        Rows of degree r (den) and at most r (num), highest power first.
+
+    Returns
+    -------
+    a : ndarray, shape (P, r)
+        a₁ … a_r.
+    C : ndarray, shape (P, r)
+    D : ndarray, shape (P,)
+    """
+    lead = den[:, den.shape[-1] - 1 - r]
+    a = den[:, den.shape[-1] - 1 - r :] / lead[:, None]
+    b = np.zeros((num.shape[0], r + 1))
+    keep = min(num.shape[-1], r + 1)
+    b[:, r + 1 - keep :] = num[:, num.shape[-1] - keep :]
+    b = b / lead[:, None]
+    return a[:, 1:], b[:, 1:] - b[:, :1] * a[:, 1:], b[:, 0]
+
+
+def _companion(a: NDArray) -> NDArray:
+    """Companion matrices (U, r, r) of monic denominators with lower coefficients a (U, r)."""
+    U, r = a.shape
+    A = np.zeros((U, r, r))
+    if r:
+        A[:, 0, :] = -a
+    if r > 1:
+        A[:, np.arange(1, r), np.arange(r - 1)] = 1.0
+    return A
+
+
+@dataclass(frozen=True)
+class RealizationGroup:
+    """Parameter sets of a regulator grid that share one canonical state equation.
+
+    The sets ``index`` (flat, C-order indices into ``batch_shape``) have the canonical
+    realizations ẋ = A[inverse] x + e₁ u, y = C x + D u (:meth:`Regulator.realization_groups`).
+
+    Attributes
+    ----------
+    index : ndarray of int, shape (P_g,)
+    A : ndarray, shape (U, r, r)
+        The distinct companion matrices (monic denominators).
+    inverse : ndarray of int, shape (P_g,)
+        Row of ``A`` of each parameter set.
+    C : ndarray, shape (P_g, r)
+    D : ndarray, shape (P_g,)
+    """
+
+    index: NDArray
+    A: NDArray
+    inverse: NDArray
+    C: NDArray
+    D: NDArray
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -280,6 +357,16 @@ class Regulator(ABC):
         num, den = self._num_den()
         return control.ss(control.tf(num, den))
 
+    def _coefficients(self) -> tuple[NDArray, NDArray]:
+        """Numerator and denominator of every parameter set, shapes (P, n) and (P, n_den)."""
+        num, den = self._num_den()
+        shape = self.batch_shape
+        size = int(np.prod(shape))
+        return (
+            np.broadcast_to(num, (*shape, num.shape[-1])).reshape(size, -1).astype(float),
+            np.broadcast_to(den, (*shape, den.shape[-1])).reshape(size, -1).astype(float),
+        )
+
     def realization(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Batched controllable-canonical realization (A, B, C, D) of the whole grid.
 
@@ -297,33 +384,51 @@ class Regulator(ABC):
             If the denominator degree differs across the grid (a leading coefficient that is
             zero for some parameter sets only, e.g. ``time_constant`` = 0 for some sets).
         """
-        num, den = self._num_den()
-        shape = self.batch_shape
-        num = np.broadcast_to(num, (*shape, num.shape[-1])).astype(float)
-        den = np.broadcast_to(den, (*shape, den.shape[-1])).astype(float)
-        while den.shape[-1] > 1 and np.all(den[..., 0] == 0):
-            den = den[..., 1:]
-        if np.any(den[..., 0] == 0):
+        num, den = self._coefficients()
+        degree = _degree(den)
+        if np.any(degree != degree.max(initial=0)):
+            low = int(np.count_nonzero(degree != degree.max(initial=0)))
             raise ParameterError(
                 "the denominator degree differs across the parameter grid (its leading "
-                f"coefficient is 0 for {int(np.count_nonzero(den[..., 0] == 0))} of "
-                f"{den[..., 0].size} parameter sets); realize those sets separately"
+                f"coefficient is 0 for {low} of {degree.size} parameter sets); realize those "
+                "sets separately (realization_groups)"
             )
-        r = den.shape[-1] - 1
-        pad = np.zeros((*shape, r + 1))
-        pad[..., r + 1 - num.shape[-1] :] = num[..., max(0, num.shape[-1] - r - 1) :]
-        a = den / den[..., :1]
-        b = pad / den[..., :1]
-        A = np.zeros((*shape, r, r))
-        A[..., 0, :] = -a[..., 1:]
-        if r > 1:
-            A[..., np.arange(1, r), np.arange(r - 1)] = 1.0
+        r = int(degree.max(initial=0))
+        a, C, D = _canonical(num, den, r)
+        shape = self.batch_shape
+        A = _companion(a).reshape(*shape, r, r)
         B = np.zeros((*shape, r, 1))
         if r:
             B[..., 0, 0] = 1.0
-        C = (b[..., 1:] - b[..., :1] * a[..., 1:])[..., None, :]
-        D = b[..., :1, None]
-        return A, B, C, D
+        return A, B, C.reshape(*shape, 1, r), D.reshape(*shape, 1, 1)
+
+    def realization_groups(self) -> list[RealizationGroup]:
+        """Canonical realizations of the grid, grouped by denominator.
+
+        Parameter sets with the same monic denominator share the states of the canonical
+        form (A, B) and differ in (C, D) only, so a time response computed once per distinct
+        denominator, with C and D applied afterwards, serves the whole grid. Unlike
+        :meth:`realization`, the degree may vary over the grid (one group per degree at
+        least).
+
+        Returns
+        -------
+        list of RealizationGroup
+            Together, every parameter set once.
+        """
+        num, den = self._coefficients()
+        degree = _degree(den)
+        groups = []
+        for r in np.unique(degree):
+            rows = np.flatnonzero(degree == r)
+            a, C, D = _canonical(num[rows], den[rows], int(r))
+            distinct, inverse = np.unique(a, axis=0, return_inverse=True)
+            groups.append(
+                RealizationGroup(
+                    index=rows, A=_companion(distinct), inverse=inverse.ravel(), C=C, D=D
+                )
+            )
+        return groups
 
     def scaled(self, factor: float) -> Self:
         """The same structure with its overall gain multiplied by ``factor``.

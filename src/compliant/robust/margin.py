@@ -9,6 +9,7 @@ method and its guarantees.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -27,7 +28,12 @@ from compliant.errors import (
     UnsupportedModelError,
 )
 from compliant.response import FrequencyResponse
-from compliant.robust.certify import ModalForm, certified_minimum
+from compliant.robust.certify import (
+    CertifiedSearch,
+    FactoredModalForm,
+    ModalForm,
+    certified_minimum,
+)
 from compliant.robust.exact import zero_possible, zero_witness
 from compliant.robust.mu import (
     destabilizing_parameters,
@@ -35,7 +41,7 @@ from compliant.robust.mu import (
     mu_peak_search,
     mu_upper_bound,
 )
-from compliant.twoport.model import TwoPort
+from compliant.twoport.model import LAURENT_RTOL, TwoPort, ZeroExpansion
 from compliant.uncertainty import (
     PARAMETER_NAMES,
     UncertainImpedance,
@@ -98,8 +104,10 @@ class RobustStabilityMargin:
         The certified search closed: no destabilizing pair exists at any frequency of
         ``band`` below ``lower`` (False wherever ``grid_limited``).
     band : tuple of float
-        Frequencies the verdict covers (rad/s): (ε, ∞) for the certified search, with s = 0
-        and s = ∞ decided in closed form; the grid's ends otherwise.
+        Frequencies the verdict covers (rad/s): (0, ∞) for the certified search when the
+        expansion at s = 0 decides the band below the search's start at every point, else
+        (ε, ∞) with ε the grid's first frequency (s = 0 and s = ∞ decided in closed form);
+        the grid's ends otherwise.
     notes : tuple of str
         What the analysis could not check for this input.
     """
@@ -182,23 +190,54 @@ def nominal_stability(
 
     The loop u = −diag(Z_o, Z_e) V with Z = m s + c + k/s is realized with the port positions
     ξ = ∫V of the ports with k ≠ 0; the mass term uses V̇ = C A x + C B u (D = 0), which
-    needs I + diag(m) C B invertible. When Y(0) K has rank r < n_k, the realization carries
-    n_k − r structural eigenvalues at s = 0 (the port positions are not independent of the
-    two-port's states); they are not closed-loop poles of det(I + Y Z) and are removed.
+    needs I + diag(m) C B invertible. A may be singular: a regulator that integrates force
+    into velocity (PI, a lead/lag with pole 0) puts eigenvalues of A at s = 0. The
+    realization's characteristic polynomial is s^{n_k} det(sI − A) f(s) / det(I + diag(m) C B)
+    with f = det(I + Y Z), and f has a pole of order P at s = 0 for generic impedances
+    (its Laurent series, docs/robust.md, "Integrating regulators"), so n_k + n_0 − P of its
+    eigenvalues at s = 0 (n_0 those of A) are fixed modes: a conserved combination of the
+    port positions and the two-port's states, or an integrator combination that no port
+    velocity sees. They are not closed-loop poles of det(I + Y Z) (seed 000, eqs. 2.3, 2.11)
+    and are removed.
 
     Parameters
     ----------
     A, B, C : array_like, shapes (..., N, N), (..., N, 2), (..., 2, N)
-        Two-port realization (stable, strictly proper).
+        Two-port realization (strictly proper; A may have eigenvalues at s = 0).
     operator, environment : UncertainImpedance
 
     Returns
     -------
     stable : ndarray of bool, shape (...)
+        All closed-loop poles in the open left half-plane, and no root of f's numerator at
+        s = 0 (the leading coefficient of f at s = 0 non-zero).
     poles : ndarray, shape (..., N + n_k)
-        Closed-loop poles, the structural zeros set to NaN.
+        Closed-loop poles, the fixed modes at s = 0 set to NaN.
+
+    Raises
+    ------
+    SingularMatrixError
+        If I + diag(m) C B is singular (the coupled loop is not well posed).
+    ShapeError
+        If the eigenvalues to remove are not at s = 0 (the fixed modes could not be told
+        apart from the closed-loop poles).
+    UnsupportedModelError
+        If a non-zero pole of A is too close to s = 0 to separate (:class:`ZeroExpansion`).
     """
-    A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
+    stable, poles, _ = _nominal(
+        tuple(np.asarray(x, dtype=float) for x in (A, B, C)), operator, environment
+    )
+    return stable, poles
+
+
+def _nominal(
+    realization: tuple[NDArray, NDArray, NDArray],
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+) -> tuple[NDArray, NDArray, _ZeroEnd]:
+    """:func:`nominal_stability` and the loop's expansion at s = 0 it is decided with."""
+    A, B, C = realization
+    batch = np.broadcast_shapes(A.shape[:-2], B.shape[:-2], C.shape[:-2])
     (mo, co, ko), (me, ce, ke) = operator.nominal, environment.nominal
     m, c, k = np.array([mo, me]), np.array([co, ce]), np.array([ko, ke])
     springs = np.flatnonzero(k != 0)
@@ -206,38 +245,321 @@ def nominal_stability(
     G = np.eye(2) + m[:, None] * CB
     if np.any(np.linalg.cond(G) > 1e12):
         raise SingularMatrixError("I + diag(m) C B is singular: the coupled loop is not well posed")
-    if np.any(np.linalg.cond(A) > 1e14):
-        raise SingularMatrixError("the two-port's A is singular: it has a pole at s = 0")
     Ux = -np.linalg.solve(G, m[:, None] * (C @ A) + c[:, None] * C)
     Uxi = -np.linalg.solve(
         G, np.broadcast_to(np.diag(k)[:, springs], (*G.shape[:-2], 2, springs.size))
     )
     N, nk = A.shape[-1], springs.size
-    Acl = np.zeros((*A.shape[:-2], N + nk, N + nk))
+    Acl = np.zeros((*batch, N + nk, N + nk))
     Acl[..., :N, :N] = A + B @ Ux
     Acl[..., :N, N:] = B @ Uxi
     Acl[..., N:, :N] = C[..., springs, :]
     poles = np.linalg.eigvals(Acl)
-    AinvB = np.linalg.solve(A, B)
-    Y0 = -C @ AinvB
-    YK = Y0[..., :, springs] * k[springs]
-    # Rank against ‖C‖‖A⁻¹B‖‖K‖, the size Y(0)K has without cancellation (YK may vanish).
-    size = (
-        np.linalg.norm(C, axis=(-2, -1))
-        * np.linalg.norm(AinvB, axis=(-2, -1))
-        * float(np.abs(k).max(initial=1.0))
-    )
-    rank = np.linalg.matrix_rank(YK, tol=1e-9 * size)
-    structural = nk - rank
+    end = _ZeroEnd.from_realization(realization, operator, environment, batch)
+    structural = nk + end.n_zero - end.order
     order = np.argsort(np.abs(poles), axis=-1)
     poles = np.take_along_axis(poles, order, axis=-1)
-    drop = np.arange(N + nk) < np.asarray(structural)[..., None]
+    drop = np.arange(N + nk) < structural[..., None]
     scale = np.maximum(1.0, np.abs(poles).max(axis=-1, keepdims=True))
-    if np.any(drop & (np.abs(poles) > 1e-6 * scale)):
-        raise ShapeError("could not identify the structural zero poles of the port positions")
+    if np.any(structural < 0) or np.any(drop & (np.abs(poles) > 1e-6 * scale)):
+        raise ShapeError(
+            "could not identify the fixed modes at s = 0 (port positions, hidden integrators): "
+            "the eigenvalues to remove are not at s = 0"
+        )
     poles = np.where(drop, np.nan, poles)
-    stable = np.all(np.where(drop, -1.0, poles.real) < 0, axis=-1)
-    return stable, poles
+    marginal = end.leading.vanishes(_vector(operator)[0], _vector(environment)[0])
+    stable = np.all(np.where(drop, -1.0, poles.real) < 0, axis=-1) & ~marginal
+    return stable, poles, end
+
+
+@dataclass(frozen=True)
+class _Multilinear:
+    """F(z_o, z_e) = constant + linear_o·z_o + linear_e·z_e + z_oᵀ bilinear z_e.
+
+    z = (k, c, m) per port, the coefficients of s⁻¹, s⁰, s¹ in Z(s) = m s + c + k/s; arrays
+    have a batch shape (...) before the parameter axes.
+    """
+
+    constant: NDArray  # (...,)
+    linear_o: NDArray  # (..., 3)
+    linear_e: NDArray  # (..., 3)
+    bilinear: NDArray  # (..., 3, 3)
+
+    def __call__(self, z_o: NDArray, z_e: NDArray) -> NDArray:
+        return (
+            self.constant
+            + self.linear_o @ z_o
+            + self.linear_e @ z_e
+            + np.einsum("a,...ab,b->...", z_o, self.bilinear, z_e)
+        )
+
+    def term(self, j: int) -> _Multilinear:
+        """The j-th form of a stack of forms (the axis before the parameter axes)."""
+        return _Multilinear(
+            self.constant[..., j],
+            self.linear_o[..., j, :],
+            self.linear_e[..., j, :],
+            self.bilinear[..., j, :, :],
+        )
+
+    def at_vertices(self, v_o: NDArray, v_e: NDArray) -> NDArray:
+        """F at every pair of points v_o[..., i, :], v_e[..., j, :]; shape (..., I, J)."""
+        return (
+            self.constant[..., None, None]
+            + np.einsum("...ia,...a->...i", v_o, self.linear_o)[..., :, None]
+            + np.einsum("...ja,...a->...j", v_e, self.linear_e)[..., None, :]
+            + np.einsum("...ia,...ab,...jb->...ij", v_o, self.bilinear, v_e)
+        )
+
+    def vanishes(self, z_o: NDArray, z_e: NDArray) -> NDArray:
+        """F = 0 to rounding (LAURENT_RTOL of the size of its terms)."""
+        size = (
+            np.abs(self.constant)
+            + np.abs(self.linear_o) @ np.abs(z_o)
+            + np.abs(self.linear_e) @ np.abs(z_e)
+            + np.einsum("a,...ab,b->...", np.abs(z_o), np.abs(self.bilinear), np.abs(z_e))
+        )
+        return np.abs(self(z_o, z_e)) <= LAURENT_RTOL * size
+
+    def first_zero(self, operator: UncertainImpedance, environment: UncertainImpedance) -> NDArray:
+        """Smallest κ > 0 with F = 0 somewhere on the κ-boxes (∞ if none).
+
+        F is affine in each of the six parameters, so its range over a box is spanned by the
+        box's vertices, and along each vertex ray z = z_n + κ σ∘z_d (σ ∈ {±1}³ per port) it is
+        quadratic in κ: the first κ at which the range reaches 0 is the smallest positive
+        root over the 64 rays.
+        """
+        (zo, do), (ze, de) = _vector(operator), _vector(environment)
+        f0 = self(zo, ze)
+        Do, De = _SIGNS * do, _SIGNS * de  # (8, 3)
+        Q = self.bilinear
+        side_o = (self.linear_o + np.einsum("...ab,b->...a", Q, ze)) @ Do.T  # (..., 8)
+        side_e = (self.linear_e + np.einsum("a,...ab->...b", zo, Q)) @ De.T
+        a1 = side_o[..., :, None] + side_e[..., None, :]
+        a2 = np.einsum("ia,...ab,jb->...ij", Do, Q, De)
+        roots = _positive_roots(a2, a1, np.broadcast_to(f0[..., None, None], a1.shape))
+        return np.minimum(*roots).min(axis=(-2, -1))
+
+
+#: Taylor terms J of s^P f at s = 0 used explicitly by :meth:`_ZeroEnd.band`.
+ZERO_END_TERMS = 24
+#: Bisection steps for the band of :meth:`_ZeroEnd.band` (relative resolution 2^−40).
+BAND_BISECTIONS = 40
+#: Safety factor on the maxima of G_μ sampled on the circle (:attr:`_ZeroEnd.bound`): the
+#: samples resolve G_μ to 2^{−M}, and its maximum between them to a few per cent.
+SAMPLING_SAFETY = 2.0
+#: The eight sign patterns σ ∈ {±1}³ of a port's vertices.
+_SIGNS = np.array([[a, b, c] for a in (-1.0, 1.0) for b in (-1.0, 1.0) for c in (-1.0, 1.0)])
+
+
+def _vector(imp: UncertainImpedance) -> tuple[NDArray, NDArray]:
+    """Nominal and deviation of z = (k, c, m), the Laurent coefficients of Z at s = 0."""
+    (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
+    return np.array([kn, cn, mn]), np.array([kd, cd, md])
+
+
+@dataclass(frozen=True)
+class _ZeroEnd:
+    """f = det(I + Y Z) about s = 0 for a batch of two-ports (docs/robust.md, "ω → 0").
+
+    With the Laurent series Y_oo = Σ y^o_j s^j, Y_ee = Σ y^e_j s^j, det Y = Σ D_j s^j
+    (:class:`ZeroExpansion`; Y may have a pole at s = 0) and Z = k/s + c + m s, the
+    coefficient of s^ℓ in f = 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e is
+
+        f_ℓ = [ℓ = 0] + Σ_u y^o_{ℓ−u} z^o_u + Σ_u y^e_{ℓ−u} z^e_u + Σ_{u,v} D_{ℓ−u−v} z^o_u z^e_v,
+
+    u, v ∈ {−1, 0, 1} indexing z = (k, c, m): multilinear in the six parameters, and a form
+    vanishes identically only if every one of its coefficients does. P = −ℓ* for the lowest
+    ℓ* whose form has a non-zero coefficient on parameters that are not identically 0 on the
+    boxes (a spring or damper range (0, 0) is absent). Then s^P f = Σ_{j≥0} F_j(θ) s^j with
+    F_j = f_{ℓ*+j}: f's numerator has a root at s = 0 exactly where F_0(θ) = 0.
+
+    Attributes
+    ----------
+    n_zero : ndarray of int, shape batch
+        Eigenvalues of A at s = 0.
+    order : ndarray of int, shape batch
+        P.
+    forms : _Multilinear
+        F_0 … F_J (batch shape (*batch, J + 1)); F_0 is the leading coefficient.
+    radius : ndarray, shape batch
+        r, the circle of the expansion (rad/s).
+    bound : ndarray, shape (*batch, 16)
+        M_μ ≥ max_{|s| = r} |G_μ(s)| for the monomials μ = 1, z^o_u, z^e_v, z^o_u z^e_v (u and
+        v fastest last) of s^P f = Σ_μ μ(θ) G_μ(s): the sampled maxima (of the rounding
+        scales, ≥ the functions) times :data:`SAMPLING_SAFETY`.
+    """
+
+    n_zero: NDArray
+    order: NDArray
+    forms: _Multilinear
+    radius: NDArray
+    bound: NDArray
+
+    @classmethod
+    def from_realization(
+        cls,
+        realization: tuple[NDArray, NDArray, NDArray],
+        operator: UncertainImpedance,
+        environment: UncertainImpedance,
+        batch: tuple[int, ...],
+    ) -> _ZeroEnd:
+        """Expand the two-ports (A, B, C), broadcast to ``batch``, about s = 0."""
+        flat = [
+            np.broadcast_to(x, (*batch, *x.shape[-2:])).reshape(-1, *x.shape[-2:])
+            for x in realization
+        ]
+        ex = ZeroExpansion.from_realization(*flat)
+        Y = ex.Y
+        det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+        det_scale = np.abs(Y[..., 0, 0] * Y[..., 1, 1]) + np.abs(Y[..., 0, 1] * Y[..., 1, 0])
+        lowest = -2 * int(ex.n_zero.max(initial=0)) - 4  # det Y has a pole of order ≤ 2 n_0
+        orders = np.arange(lowest, ZERO_END_TERMS + 3)
+        y_o = ex.coefficients(Y[..., 0, 0], orders)
+        y_e = ex.coefficients(Y[..., 1, 1], orders)
+        d = ex.coefficients(det, orders, det_scale)
+        active_o, active_e = (
+            np.array([v[0] != 0 or w[0] != 0, v[1] != 0 or w[1] != 0, True], dtype=float)
+            for v, w in (_vector(operator), _vector(environment))
+        )
+        u = np.array([-1, 0, 1])
+
+        def forms(ells: NDArray) -> _Multilinear:
+            # f_ℓ for orders ℓ of shape (P, L), as (P, L, ...) arrays
+            lin = ells[..., None] - u - lowest
+            bil = ells[..., None, None] - u[:, None] - u[None, :] - lowest
+            rows = np.arange(ells.shape[0]).reshape(-1, *(1,) * (ells.ndim - 1))
+            return _Multilinear(
+                constant=(ells == 0).astype(float),
+                linear_o=y_o[rows[..., None], lin] * active_o,
+                linear_e=y_e[rows[..., None], lin] * active_e,
+                bilinear=d[rows[..., None, None], bil] * (active_o[:, None] * active_e[None, :]),
+            )
+
+        P_flat = ex.n_zero.size
+        candidates = forms(np.broadcast_to(np.arange(lowest + 2, 1), (P_flat, -lowest - 1)))
+        present = (
+            (candidates.constant != 0)
+            | np.any(candidates.linear_o != 0, axis=-1)
+            | np.any(candidates.linear_e != 0, axis=-1)
+            | np.any(candidates.bilinear != 0, axis=(-2, -1))
+        )
+        first = lowest + 2 + np.argmax(present, axis=-1)  # ℓ* (ℓ = 0 is always present)
+        series = forms(first[:, None] + np.arange(ZERO_END_TERMS + 1))
+        order = -first
+        # G_μ on the circle: s^{P+u} Y_oo, s^{P+v} Y_ee, s^{P+u+v} det Y (and s^P for μ = 1),
+        # with the rounding scales (≥ the functions' moduli) so that M_μ also bounds the floors.
+        power = np.abs(ex.s[:, :, None]) ** (order[:, None, None] + np.arange(-2, 3))
+        pairs = np.add.outer(np.arange(3), np.arange(3))
+        parts = [
+            power[..., 2:3],
+            power[..., 1:4] * np.abs(Y[..., 0, 0, None]),
+            power[..., 1:4] * np.abs(Y[..., 1, 1, None]),
+            (power[..., pairs] * det_scale[..., None, None]).reshape(*det.shape, 9),
+        ]
+        bound = SAMPLING_SAFETY * np.concatenate(parts, axis=-1).max(axis=1)
+        J = ZERO_END_TERMS + 1
+        return cls(
+            n_zero=ex.n_zero.reshape(batch),
+            order=order.reshape(batch),
+            forms=_Multilinear(
+                constant=series.constant.reshape(*batch, J),
+                linear_o=series.linear_o.reshape(*batch, J, 3),
+                linear_e=series.linear_e.reshape(*batch, J, 3),
+                bilinear=series.bilinear.reshape(*batch, J, 3, 3),
+            ),
+            radius=ex.radius.reshape(batch),
+            bound=bound.reshape(*batch, 16),
+        )
+
+    @property
+    def leading(self) -> _Multilinear:
+        """F_0, the leading coefficient of f at s = 0 (batch shape)."""
+        return self.forms.term(0)
+
+    def kappa(self, operator: UncertainImpedance, environment: UncertainImpedance) -> NDArray:
+        """Smallest κ at which a real closed-loop pole crosses s = 0 (∞ if none).
+
+        f's numerator has a root at s = 0 exactly where F_0(θ) = 0, and F_0 is multilinear,
+        so the first κ with a zero of F_0 on the κ-boxes lies on a vertex ray
+        (:meth:`_Multilinear.first_zero`). This holds whether or not Y has a pole at s = 0
+        (an integrating regulator): Y(jω) → ∞ only raises P.
+        """
+        return self.leading.first_zero(operator, environment)
+
+    def band(
+        self, kappa: ArrayLike, operator: UncertainImpedance, environment: UncertainImpedance
+    ) -> NDArray:
+        """ω_L such that f ≠ 0 on jω, 0 < ω ≤ ω_L, for every pair in the κ-boxes (0 if none).
+
+        On s = jω the real part of s^P f is F_0(θ) − ω² F_2(θ) + R, with
+        R = Σ_{i≥2} (−1)^i F_{2i}(θ) ω^{2i}. Each F_j = Σ_μ μ(θ) g_{μ,j} (g_{μ,j} the Taylor
+        coefficients of G_μ), so with |μ| at most m_μ on the box, the coefficients known to
+        j = J and Cauchy's estimate |g_{μ,j}| ≤ M_μ r^{−j} beyond (q = ω/r),
+
+            |R| ≤ Σ_μ m_μ (Σ_{4 ≤ j ≤ J, even} |g_{μ,j}| ω^j + M_μ (q^{J+1} + ε)/(1 − q)),
+
+        ε = LAURENT_RTOL for the coefficients' rounding floors. F_0 − ω² F_2 is multilinear
+        for each ω and affine in ω², so while its values at the boxes' vertices keep one sign
+        at ω = 0 and ω = ω_L, min over the box and over [0, ω_L] of |F_0 − ω² F_2| is the
+        smallest of |F_0| and |F_0 − ω_L² F_2| at the vertices; no zero exists while that
+        exceeds the bound of |R| at ω_L. ω_L is the largest such frequency below r, found
+        by bisection.
+
+        Parameters
+        ----------
+        kappa : array_like, broadcastable to the batch shape
+            Box scale.
+        """
+        k = np.asarray(kappa, dtype=float)[..., None, None]
+        (zo, do), (ze, de) = _vector(operator), _vector(environment)
+        vo, ve = zo + k * _SIGNS * do, ze + k * _SIGNS * de  # (..., 8, 3)
+        F0 = self.forms.term(0).at_vertices(vo, ve)
+        F2 = self.forms.term(2).at_vertices(vo, ve)
+        mo, me = np.abs(zo) + k[..., 0] * do, np.abs(ze) + k[..., 0] * de  # (..., 3)
+        m = np.concatenate(
+            [
+                np.ones((*mo.shape[:-1], 1)),
+                mo,
+                me,
+                (mo[..., :, None] * me[..., None, :]).reshape(*mo.shape[:-1], 9),
+            ],
+            axis=-1,
+        )
+        f = self.forms
+        coeff = np.concatenate(  # |g_{μ,j}|, shape (..., J + 1, 16)
+            [
+                np.abs(f.constant)[..., None],
+                np.abs(f.linear_o),
+                np.abs(f.linear_e),
+                np.abs(f.bilinear).reshape(*f.bilinear.shape[:-2], 9),
+            ],
+            axis=-1,
+        )
+        weights = np.einsum("...jm,...m->...j", coeff, np.broadcast_to(m, (*coeff.shape[:-2], 16)))
+        high = np.arange(weights.shape[-1])
+        weights = np.where((high >= 4) & (high % 2 == 0), weights, 0.0)
+        cauchy = np.sum(self.bound * m, axis=-1)
+        r = self.radius
+        J = weights.shape[-1] - 1
+
+        def holds(w: NDArray) -> NDArray:
+            q = w / r
+            tail = np.sum(weights * w[..., None] ** high, axis=-1)
+            tail = tail + cauchy * (q ** (J + 1) + LAURENT_RTOL) / (1.0 - q)
+            at_w = F0 - (w**2)[..., None, None] * F2
+            lows, highs = np.minimum(F0, at_w), np.maximum(F0, at_w)
+            one_sign = (lows.min(axis=(-2, -1)) > 0) | (highs.max(axis=(-2, -1)) < 0)
+            least = np.minimum(np.abs(F0), np.abs(at_w)).min(axis=(-2, -1))
+            return one_sign & (least > tail)
+
+        lo = np.zeros(np.shape(F0)[:-2])
+        hi = np.broadcast_to(r, lo.shape).astype(float)
+        for _ in range(BAND_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            ok = holds(mid)
+            lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+        return lo
 
 
 # -- sources ---------------------------------------------------------------------------------
@@ -254,6 +576,8 @@ class _Problem:
     realization: tuple[NDArray, NDArray, NDArray] | None
     stability_method: str
     rational: bool  # the response is the realization's (no delay): certifiable
+    # callable: two-port indices -> their modal form (shared robot part), or None
+    modal_form: object = None
 
 
 def _lti_realization(sys: control.LTI) -> control.StateSpace:
@@ -284,6 +608,117 @@ def _lti_realization(sys: control.LTI) -> control.StateSpace:
     return control.ss(A, B, C, D)
 
 
+def _factored_form(
+    twoport: TwoPort, axis: int | str, omega: NDArray, index: NDArray
+) -> FactoredModalForm:
+    """Modal form of the two-ports ``index`` of a TwoPort: one shared robot part, checked."""
+    f = twoport.axis_factors(axis)
+    H, go, ge = twoport.axis_factor_response(omega, axis)
+    flat = lambda x: x.reshape(-1, *x.shape[-2:])[index]  # noqa: E731
+    regulators = tuple(tuple(flat(x) for x in r) for r in (f.regulator_o, f.regulator_e))
+    responses = tuple(g.reshape(-1, omega.size)[index] for g in (go, ge))
+    return FactoredModalForm.from_factors(f.A, f.B, f.C, regulators, omega, H, responses)
+
+
+def _modal_form(prob: _Problem, index: NDArray, omega: NDArray) -> ModalForm | FactoredModalForm:
+    """Modal form of the two-ports ``index`` (flat batch indices) of the problem."""
+    if prob.modal_form is not None:
+        return prob.modal_form(index)
+    batch = prob.Y.shape[:-3]
+    n = int(np.prod(batch))
+    A, B, C = (
+        np.broadcast_to(x, (*batch, *x.shape[-2:])).reshape(n, *x.shape[-2:])[index]
+        for x in prob.realization
+    )
+    return ModalForm.from_realization(A, B, C, omega, prob.Y.reshape(n, omega.size, 2, 2)[index])
+
+
+#: Starts of the certified search per decade above the grid's first frequency.
+START_STEPS = 4
+
+
+def _certified_search(
+    prob: _Problem,
+    index: NDArray,
+    omega: NDArray,
+    low: NDArray,
+    start: NDArray,
+    evaluate: Callable[..., tuple[NDArray, NDArray]],
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    *,
+    gap: float | NDArray,
+    **options: object,
+) -> tuple[CertifiedSearch, NDArray]:
+    """:func:`certified_minimum` over [ω_s, ∞), the band (0, ω_L] decided at s = 0.
+
+    f has no zero on jω, 0 < ω ≤ ω_L (``low``, from :meth:`_ZeroEnd.band` at the search's
+    first threshold, valid for every lower one), so the interval search starts at ω_s: the
+    grid's first frequency times the largest power of 10^{1/START_STEPS} that keeps
+    ω_s ≤ ω_L (groups of two-ports, each searched from its own start), or the grid's first
+    frequency when ω_L lies below it. This matters for a two-port with a pole at s = 0 (an
+    integrating regulator): there Y's entries vary like 1/ω while det Y stays finite, and the
+    interval bound of det Y taken entry by entry (:func:`compliant.robust.certify.excluded`)
+    cannot exclude intervals much below the first non-zero pole of the two-port.
+
+    Parameters
+    ----------
+    index : ndarray of int, shape (P,)
+        Flat batch indices of the two-ports searched.
+    low, start : ndarray, shape (P,)
+        ω_L (rad/s) and the starting upper bounds.
+    evaluate : callable
+        ``evaluate(form, p, omega, best)``, the exact brackets of :func:`certified_minimum`
+        for the modal form ``form`` of a group.
+    gap : float or ndarray, shape (P,)
+        Relative certification gap (``tol`` of :func:`certified_minimum`).
+    **options
+        Passed to :func:`certified_minimum`.
+
+    Returns
+    -------
+    CertifiedSearch
+        Per two-port of ``index``.
+    covered : ndarray of bool, shape (P,)
+        The band below the search's start is decided (ω_L ≥ ω_s).
+    """
+    w0 = float(omega[0])
+    limit = np.floor(START_STEPS * np.log10(omega[-2] / w0)) if omega.size > 2 else 0.0
+    steps = np.floor(START_STEPS * np.log10(np.clip(low, w0, None) / w0))
+    w_start = w0 * 10.0 ** (np.minimum(steps, max(limit, 0.0)) / START_STEPS)
+    gaps = np.broadcast_to(np.asarray(gap, dtype=float), start.shape)
+    P = index.size
+    out = {
+        name: np.zeros(P, dtype=dtype)
+        for name, dtype in (
+            ("upper", float),
+            ("lower", float),
+            ("frequency", float),
+            ("certified", bool),
+            ("intervals", int),
+        )
+    }
+    for ws in np.unique(w_start):
+        g = np.flatnonzero(w_start == ws)
+        grid = omega if ws == w0 else np.concatenate([[ws], omega[omega > ws * (1 + 1e-12)]])
+        form = _modal_form(prob, index[g], omega)
+
+        def bracket(
+            p: NDArray,
+            points: NDArray,
+            best: NDArray,
+            form: ModalForm | FactoredModalForm = form,
+        ) -> tuple[NDArray, NDArray]:
+            return evaluate(form, p, points, best)
+
+        cs = certified_minimum(
+            form, grid, start[g], bracket, operator, environment, gaps[g], **options
+        )
+        for name in out:
+            out[name][g] = getattr(cs, name)
+    return CertifiedSearch(**out), low >= w_start
+
+
 def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Problem:
     if isinstance(twoport, TwoPort):
         if axis is None:
@@ -303,6 +738,7 @@ def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Proble
             twoport.axis_realization(axis),
             "pade" if delayed else "poles",
             not delayed,
+            lambda index: _factored_form(twoport, axis, omega, index),
         )
     if isinstance(twoport, control.TransferFunction | control.StateSpace):
         if twoport.ninputs != 2 or twoport.noutputs != 2:
@@ -515,32 +951,6 @@ def _refine(
     )
 
 
-def _zero_frequency(
-    realization: tuple,
-    omega: NDArray,
-    operator: UncertainImpedance,
-    environment: UncertainImpedance,
-    batch: tuple,
-) -> NDArray:
-    """Smallest κ at which a real closed-loop pole crosses s = 0 (∞ if none).
-
-    At real s = ε (1e-6 ω_min) the characteristic function is real and bilinear in the two
-    real impedance values Z(ε) = m ε + c + k/ε, whose box ranges are intervals; its range over
-    the boxes is spanned by the four corner pairs, along each of which it is quadratic in κ.
-    """
-    A, B, C = realization
-    eps = 1e-6 * float(omega.min())
-    N = A.shape[-1]
-    Y = C @ np.linalg.solve(eps * np.eye(N) - A, B)
-    Y = np.broadcast_to(Y, (*batch, 2, 2)).real
-    z = []
-    for imp in (operator, environment):
-        (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
-        z.append((mn * eps + cn + kn / eps, md * eps + cd + kd / eps))
-    (zo, wo), (ze, we) = z
-    return _corner_crossing(Y, zo, wo, ze, we)
-
-
 def _positive_roots(a2: NDArray, a1: NDArray, a0: NDArray) -> list[NDArray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         disc = a1**2 - 4 * a2 * a0
@@ -635,15 +1045,20 @@ def _infinite_frequency(
     """Smallest κ at which a root escapes through s = ∞ (∞ if none below the masses' cap).
 
     As s → ∞, Y ≈ C B/s and Z ≈ m s, so f → det(I + C B diag(m_o, m_e)), real and bilinear
-    in the two masses; it vanishes inside the κ-box first at a corner pair, along which it
+    in the two masses; it vanishes inside the κ-box first on a vertex ray, along which it
     is quadratic in κ (as in :func:`_zero_frequency`). A sign change there changes the loop's
     degree: roots pass through infinity without crossing the finite jω axis.
     """
     _, B, C = realization
     CB = np.broadcast_to(C @ B, (*batch, 2, 2))
-    (mo, _, _), (wo, _, _) = operator.nominal, operator.deviation
-    (me, _, _), (we, _, _) = environment.nominal, environment.deviation
-    return _corner_crossing(CB, mo, wo, me, we)
+    linear_o = np.zeros((*batch, 3))
+    linear_e = np.zeros((*batch, 3))
+    bilinear = np.zeros((*batch, 3, 3))
+    linear_o[..., 2] = CB[..., 0, 0]
+    linear_e[..., 2] = CB[..., 1, 1]
+    bilinear[..., 2, 2] = CB[..., 0, 0] * CB[..., 1, 1] - CB[..., 0, 1] * CB[..., 1, 0]
+    limit = _Multilinear(np.ones(batch), linear_o, linear_e, bilinear)
+    return limit.first_zero(operator, environment)
 
 
 def _limit(
@@ -665,29 +1080,6 @@ def _limit(
         np.where(capped == "zero frequency", 0.0, np.where(capped == "mass", np.nan, np.inf)),
     )
     return capped, w_crit
-
-
-def _corner_crossing(Y: NDArray, zo: float, wo: float, ze: float, we: float) -> NDArray:
-    """Smallest κ > 0 with 1 + Y_oo z_o + Y_ee z_e + det(Y) z_o z_e = 0, z = z_n ± κ w.
-
-    Y is real, shape (..., 2, 2), and the two real values range over intervals: the bilinear
-    function's range over the box is spanned by its four corner pairs, along each of which
-    it is quadratic in κ. ∞ where no corner pair reaches zero.
-    """
-    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
-    f0 = 1.0 + Y[..., 0, 0] * zo + Y[..., 1, 1] * ze + det * zo * ze
-    kappa = np.full(np.shape(f0), np.inf)
-    for so in (-1.0, 1.0):
-        for se in (-1.0, 1.0):
-            a1 = (
-                Y[..., 0, 0] * so * wo
-                + Y[..., 1, 1] * se * we
-                + det * (so * wo * ze + se * we * zo)
-            )
-            a2 = det * so * se * wo * we
-            for root in _positive_roots(a2, a1, f0):
-                kappa = np.minimum(kappa, root)
-    return kappa
 
 
 def _check_impedance(name: str, value: object, axis: int | str | None) -> UncertainImpedance:
@@ -772,7 +1164,16 @@ def robust_stability_margin(
     ParameterError
         On an unknown method or search, a bad tolerance, an impedance of the wrong kind.
     ShapeError
-        On malformed arrays.
+        On malformed arrays, or if the fixed modes at s = 0 cannot be identified
+        (:func:`nominal_stability`).
+    UnsupportedModelError
+        For a model that is not continuous-time and strictly proper, or with a non-zero pole
+        too close to s = 0 to separate from the integrators (:class:`ZeroExpansion`).
+
+    Warns
+    -----
+    GridLimitedWarning
+        For a grid-limited search, and for points the certified search did not close.
     """
     if method not in ("exact", "mu"):
         raise ParameterError(f"method must be 'exact' or 'mu', got {method!r}")
@@ -804,7 +1205,7 @@ def robust_stability_margin(
         if nominal_stable is not None:
             raise ParameterError("nominal_stable is decided from the model; do not state it")
         prob = _problem(twoport, w, axis)
-        stable, _ = nominal_stability(*prob.realization, operator, environment)
+        stable, _, zero_end = _nominal(prob.realization, operator, environment)
     if method == "mu":
         search = "grid"
     elif search == "certified" and not prob.rational:
@@ -836,32 +1237,36 @@ def robust_stability_margin(
     kappa0 = np.full(batch, np.inf)
     kappa_inf = np.full(batch, np.inf)
     if prob.realization is not None:
-        kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
+        kappa0 = zero_end.kappa(operator, environment)
         kappa_inf = _infinite_frequency(prob.realization, operator, environment, batch)
     ends = np.minimum(np.minimum(kappa0, kappa_inf), cap)
     certified = np.zeros(batch, dtype=bool)
     certified_lower = np.zeros(batch)
+    covered_low = False
     if search == "certified":
         # Nominally stable two-ports only: an unstable one has no margin to certify.
         idx = np.flatnonzero(stable.ravel())
-        A, B, C = (
-            np.broadcast_to(x, (*batch, *x.shape[-2:])).reshape(n_pt, *x.shape[-2:])[idx]
-            for x in prob.realization
-        )
-        form = ModalForm.from_realization(A, B, C, w, prob.Y.reshape(n_pt, w.size, 2, 2)[idx])
-
-        def evaluate(owner: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
-            # The modal form, within its checked accuracy of the model, costs O(N) per point.
-            Yq = form.at(owner, points)
-            return _kappa_pairs(
-                Yq, points, owner, idx.size, operator, environment, cap, tol_b, True, start=best
-            )
-
         start = np.minimum(upper, ends).ravel()[idx]
         # A margin pinned at the mass cap is certified to CAP_GAP below it: κ(ω) can stay
         # within rounding of the cap over whole bands, where a tighter gap costs without end.
         gap = np.where(start >= cap, max(tol, CAP_GAP), tol)
-        cs = certified_minimum(form, w, start, evaluate, operator, environment, gap)
+        threshold = np.zeros(n_pt)
+        threshold[idx] = start * (1.0 - gap)
+        low = zero_end.band(threshold.reshape(batch), operator, environment).ravel()[idx]
+
+        def evaluate(
+            form: ModalForm | FactoredModalForm, owner: NDArray, points: NDArray, best: NDArray
+        ) -> tuple[NDArray, NDArray]:
+            # The modal form, within its checked accuracy of the model, costs O(N) per point.
+            Yq = form.at(owner, points)
+            return _kappa_pairs(
+                Yq, points, owner, best.size, operator, environment, cap, tol_b, True, start=best
+            )
+
+        cs, covered = _certified_search(
+            prob, idx, w, low, start, evaluate, operator, environment, gap=gap
+        )
+        covered_low = bool(np.all(covered))
         improved = np.zeros(n_pt, dtype=bool)
         improved[idx] = cs.upper < start
         new_upper = np.full(n_pt, np.inf)
@@ -927,6 +1332,13 @@ def robust_stability_margin(
         )
     grid_limited = search != "certified"
     band = (float(w[0]), float(w[-1]) if grid_limited else np.inf)
+    if not grid_limited and covered_low:
+        band = (0.0, np.inf)
+    elif not grid_limited:
+        notes.append(
+            f"below {w[0]:.3g} rad/s the s = 0 expansion did not reach the grid at some points: "
+            "between them only the real crossing through s = 0 is decided"
+        )
     if grid_limited:
         warnings.warn(
             f"the margin was searched on {w.size} frequencies in [{w[0]:.3g}, {w[-1]:.3g}] "
@@ -936,10 +1348,21 @@ def robust_stability_margin(
             stacklevel=2,
         )
     elif not np.all(certified | ~stable):
-        notes.append(
-            "the certified search did not close at some points (floating-point resolution "
-            "reached): their lower bound is the grid's"
+        open_points = ~certified & stable
+        integrating = np.count_nonzero(open_points & (zero_end.n_zero > 0))
+        text = (
+            f"the certified search did not close at {np.count_nonzero(open_points)} points "
+            "(floating-point resolution reached): their lower bound is the grid's"
+            + (
+                f"; {integrating} of them have a pole at s = 0 (integral action), where the "
+                "interval bounds of compliant.robust.certify (det Y bounded entry by entry; "
+                "the modal form of a repeated regulator pole) may not close"
+                if integrating
+                else ""
+            )
         )
+        notes.append(text)
+        warnings.warn(text, GridLimitedWarning, stacklevel=2)
     unstable = ~stable
     margin = np.where(unstable, 0.0, margin)
     lower = np.where(unstable, 0.0, lower)
@@ -965,7 +1388,7 @@ def robust_stability_margin(
         notes=tuple(notes)
         + (
             ()
-            if witness.all() or np.all(capped != "")
+            if np.all(witness | (capped != "") | ~stable)
             else ("no destabilizing witness found at some points",)
         ),
     )
@@ -984,9 +1407,11 @@ def complementary_stability(
 
     Stable nominal loop, no zero of det(I + Y Z) on the unscaled boxes at any frequency in
     [ε, ∞) — the grid's points tested exactly, the rest excluded by the certified interval
-    search at κ = 1 — no real pole through s = 0, none through ∞, and no mass reaching zero
-    inside the boxes. Points the search cannot close (a margin of exactly 1 to floating-point
-    resolution) are decided by the exact margin.
+    search at κ = 1, which starts where the expansion at s = 0 stops deciding the low band
+    (the band then reaches down to 0; docs/robust.md, "Integrating regulators") — no real
+    pole through s = 0, none through ∞, and no mass reaching zero inside the boxes. Points
+    the search cannot close (a margin of exactly 1 to floating-point resolution) count as not
+    complementary stable.
 
     Parameters
     ----------
@@ -1010,7 +1435,7 @@ def complementary_stability(
             "complementary_stability needs a rational model (no delay); use "
             "robust_stability_margin, which states what it could check"
         )
-    stable, _ = nominal_stability(*prob.realization, operator, environment)
+    stable, _, zero_end = _nominal(prob.realization, operator, environment)
     batch = prob.Y.shape[:-3]
     n = int(np.prod(batch))
     wi = np.tile(np.arange(w.size), n)
@@ -1021,18 +1446,17 @@ def complementary_stability(
         tuple(r[wi] for r in re),
         np.ones(wi.size),
     ).reshape(*batch, w.size)
-    kappa0 = _zero_frequency(prob.realization, w, operator, environment, batch)
+    kappa0 = zero_end.kappa(operator, environment)
     kappa_inf = _infinite_frequency(prob.realization, operator, environment, batch)
     cap = min(operator.mass_limit, environment.mass_limit)
     out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1)
     out &= (kappa0 >= 1.0) & (kappa_inf >= 1.0) & (cap >= 1.0)
     todo = np.flatnonzero(out.ravel())
     if todo.size:
-        A, B, C = (np.broadcast_to(x, (*batch, *x.shape[-2:])) for x in prob.realization)
-        flat = [x.reshape(n, *x.shape[-2:])[todo] for x in (A, B, C)]
-        form = ModalForm.from_realization(*flat, w, prob.Y.reshape(n, w.size, 2, 2)[todo])
 
-        def evaluate(owner: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
+        def evaluate(
+            form: ModalForm | FactoredModalForm, owner: NDArray, points: NDArray, best: NDArray
+        ) -> tuple[NDArray, NDArray]:
             Yq = form.at(owner, points)
             z = _decide(
                 Yq, operator.rectangle(points), environment.rectangle(points), np.ones(points.size)
@@ -1040,14 +1464,16 @@ def complementary_stability(
             return np.zeros(points.size), np.where(z, 1.0 - 1e-3, np.inf)
 
         tol = 1e-9
-        cs = certified_minimum(
-            form,
+        cs, _ = _certified_search(
+            prob,
+            todo,
             w,
+            zero_end.band(1.0, operator, environment).ravel()[todo],
             np.full(todo.size, 1.0 / (1.0 - tol)),
             evaluate,
             operator,
             environment,
-            tol,
+            gap=tol,
             stop_below=1.0,
             widen=False,
         )

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from compliant._validation import frequency_grid, nonnegative_integer
 from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
+from compliant.twoport.model import _laurent, _require_set_point, _settling
 
 __all__ = [
     "DEFAULT_OMEGA",
@@ -364,8 +365,10 @@ def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = 
     """ITAE ∫ t |y(t) − y_sp| dt by the trapezoid rule (seed 000, eqs. 2.22 and 2.25).
 
     The error ε is measured against the step response's set point. For the seed's index C_I,
-    computed on Y_eo, that is its DC gain Y_eo(0): the steady-state environment velocity per
-    newton of operator force (see :func:`step_itae`).
+    computed on Y_eo, that is its steady state, Y_eo(0) without integral action: the
+    environment velocity per newton of operator force (:meth:`TwoPort.step_response_eo`,
+    :func:`step_itae`). With integral action the open two-port's response ramps and has no
+    set point (:class:`~compliant.errors.NoSetPointError`).
 
     Parameters
     ----------
@@ -467,7 +470,8 @@ def step_itae(
         Number of time samples, ≥ 2.
     set_point : array_like, optional
         Set point of each response, broadcastable to the shape of ``system``; by default
-        each system's DC gain.
+        each response's steady state, the s⁰ coefficient of the system's Laurent series at
+        s = 0 (its DC gain; finite also for an integrator cancelled by a zero).
     normalize : bool
         If true, divide the error by |set point| (ITAE in s²).
 
@@ -485,8 +489,11 @@ def step_itae(
         If a system is not SISO.
     ParameterError
         If ``tau`` or ``n_samples`` is out of range (``n_samples`` must be an integer, not a
-        float or bool), or a default set point (DC gain) is not finite (a pole at s = 0):
-        pass ``set_point`` explicitly.
+        float or bool).
+    NoSetPointError
+        Without ``set_point``, if a response has no steady state: a pole at s = 0 that no
+        zero cancels (it ramps), or a pole with Re ≥ 0 elsewhere; pass ``set_point``
+        explicitly. Also a :class:`ParameterError`.
     """
     systems = _systems(system)
     if isinstance(tau, bool) or not isinstance(tau, int | float | np.integer | np.floating):
@@ -505,13 +512,28 @@ def step_itae(
     y = np.array([control.step_response(sys, T=t).outputs for sys in systems.flat])
     y = y.reshape(*systems.shape, t.size)
     if set_point is None:
-        set_point = np.array([np.real(control.dcgain(sys)) for sys in systems.flat])
-        set_point = set_point.reshape(systems.shape)
-        if not np.all(np.isfinite(set_point)):
-            raise ParameterError(
-                "the DC gain is not finite (pole at s = 0); pass set_point explicitly"
-            )
+        set_point = np.array([_steady_state(sys) for sys in systems.flat]).reshape(systems.shape)
     return itae(t, y, set_point, normalize=normalize)
+
+
+def _steady_state(system: control.LTI) -> float:
+    """Final value of a SISO system's unit-step response: the s⁰ Laurent coefficient at s = 0.
+
+    A pole at s = 0 cancelled by a zero (a hidden integrator) leaves a finite value; one that
+    is not, or a pole with Re ≥ 0 elsewhere, leaves none (:class:`NoSetPointError`).
+    """
+    ss = control.ss(system)
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (ss.A, ss.B, ss.C, ss.D))
+    orders = np.arange(-A.shape[0], 1)
+    if A.shape[0]:
+        coef = _laurent(A[None], B[None, :, 0], C[None, 0], orders)[0]
+        settles = bool(np.all(_settling(np.linalg.eigvals(A))))
+    else:
+        coef, settles = np.zeros(1), True
+    _require_set_point(
+        coef[None, :-1], np.array([settles]), (), "the system", "pass set_point explicitly"
+    )
+    return float(coef[-1] + D[0, 0])
 
 
 def _abs_costs(name: str, costs: ArrayLike, valid: ArrayLike | None) -> tuple[NDArray, NDArray]:

@@ -24,6 +24,7 @@ from typing import Literal
 
 import control
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._validation import frequency_grid, nonnegative_integer, positive_frequencies
@@ -31,6 +32,7 @@ from compliant.controllers import Regulator, as_regulator
 from compliant.errors import (
     InputTypeError,
     NonFiniteError,
+    NoSetPointError,
     ParameterError,
     ShapeError,
     UnstableModelError,
@@ -38,10 +40,247 @@ from compliant.errors import (
 )
 from compliant.robots.elastic_joint import ElasticJointLinearization, ElasticJointRobot
 
-__all__ = ["AXES", "OuterLoop", "ReducedModel", "TwoPort", "TwoPortBasis"]
+__all__ = ["AXES", "OuterLoop", "ReducedModel", "TwoPort", "TwoPortBasis", "ZeroExpansion"]
 
 #: Cartesian axes of a port: translations then rotations.
 AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+#: An eigenvalue λ of a realization's A is a pole at s = 0 when |λ| ≤ ZERO_POLE_RTOL · max|λ|.
+ZERO_POLE_RTOL = 1e-12
+#: Fewest samples on the circle from which the Laurent coefficients at s = 0 are computed.
+LAURENT_POINTS = 64
+#: A Laurent coefficient is zero when it is below LAURENT_RTOL times its rounding scale.
+LAURENT_RTOL = 1e-9
+#: Complex entries solved at once on the circle (bounds the memory of the batched solves).
+LAURENT_BLOCK = 4_000_000
+
+
+@dataclass(frozen=True)
+class ZeroExpansion:
+    """Batched realizations sampled on a circle about s = 0, for their Laurent series there.
+
+    Y(s) = C (sI − A)⁻¹ B equals Σ_j Y_j s^j on 0 < |s| < ρ, ρ the smallest modulus of A's
+    non-zero eigenvalues; the eigenvalues at s = 0 (integrators, hidden or not) give the terms
+    j < 0. On the circle s_m = r e^{iθ_m}, r = ρ/2, θ_m = 2π(m + ½)/M, the trapezoid rule of
+    Cauchy's integral, Y_j = (1/2πi)∮ Y(s) s^{−j−1} ds ≈ (1/M) Σ_m Y(s_m) s_m^{−j}, is exact up
+    to the aliased terms Y_{j±kM} r^{±kM}: about 2^{−M} relative for the Taylor part and none
+    from the pole part while its order stays below M − |j|. The same rule gives the Laurent
+    coefficients of any function of Y analytic on the punctured disc (e.g. det Y).
+
+    Attributes
+    ----------
+    n_zero : ndarray of int, shape (P,)
+        Eigenvalues of A at s = 0 (:data:`ZERO_POLE_RTOL`).
+    radius : ndarray, shape (P,)
+        r (rad/s).
+    s : ndarray, shape (P, M), complex
+        The circle's points.
+    Y : ndarray, shape (P, M, p, m), complex
+        C (s_m I − A)⁻¹ B.
+    """
+
+    n_zero: NDArray
+    radius: NDArray
+    s: NDArray
+    Y: NDArray
+
+    @classmethod
+    def from_realization(cls, A: NDArray, B: NDArray, C: NDArray) -> ZeroExpansion:
+        """Sample the realizations (A, B, C), shapes (P, N, N), (P, N, m), (P, p, N).
+
+        Raises
+        ------
+        UnsupportedModelError
+            If a non-zero eigenvalue is too close to s = 0 to be told apart from the
+            eigenvalues at s = 0 (within 10³ times their spread).
+        """
+        A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
+        P, N = A.shape[0], A.shape[-1]
+        lam = np.abs(np.linalg.eigvals(A)) if N else np.zeros((P, 0))
+        top = lam.max(axis=-1, initial=0.0)
+        at_zero = lam <= ZERO_POLE_RTOL * top[:, None]
+        n_zero = at_zero.sum(axis=-1)
+        rho = np.where(at_zero, np.inf, lam).min(axis=-1, initial=np.inf)
+        spread = np.where(at_zero, lam, 0.0).max(axis=-1, initial=0.0)
+        if np.any(rho <= 1e3 * spread):
+            i = int(np.argmax(rho <= 1e3 * spread))
+            raise UnsupportedModelError(
+                f"a pole of modulus {rho[i]:.3g} rad/s is too close to the {n_zero[i]} poles at "
+                f"s = 0 (spread {spread[i]:.3g} rad/s) to separate them"
+            )
+        radius = np.where(np.isfinite(rho), rho / 2.0, 1.0)
+        M = 2 * max(LAURENT_POINTS // 2, 4 * (int(n_zero.max(initial=0)) + 4))
+        theta = 2.0 * np.pi * (np.arange(M) + 0.5) / M
+        s = radius[:, None] * np.exp(1j * theta)
+        # Real systems: Y(s̄) = conj Y(s), and θ_{M−1−m} = 2π − θ_m, so half the points suffice.
+        half = M // 2
+        Y = np.zeros((P, M, C.shape[-2], B.shape[-1]), dtype=complex)
+        block = max(1, LAURENT_BLOCK // max(1, half * N * N))
+        for start in range(0, P if N else 0, block):
+            sl = slice(start, start + block)
+            pencil = s[sl, :half, None, None] * np.eye(N) - A[sl, None]
+            rhs = np.broadcast_to(B[sl, None], (*pencil.shape[:2], N, B.shape[-1]))
+            Y[sl, :half] = C[sl, None] @ np.linalg.solve(pencil, rhs)
+        Y[:, half:] = np.conj(Y[:, half - 1 :: -1])
+        return cls(n_zero=n_zero, radius=radius, s=s, Y=Y)
+
+    def coefficients(
+        self, values: NDArray, orders: NDArray, scale: NDArray | None = None
+    ) -> NDArray:
+        """Real Laurent coefficients F_j at s = 0 of F sampled on the circle.
+
+        Parameters
+        ----------
+        values : ndarray, shape (P, M, ...)
+            F(s_m), F real on the real axis (a real system).
+        orders : ndarray of int, shape (J,)
+            The orders j.
+        scale : ndarray, shape (P, M, ...), optional
+            Size F would have without cancellation (e.g. |Y₁₁ Y₂₂| + |Y₁₂ Y₂₁| for det Y);
+            |F| by default. A coefficient below LAURENT_RTOL · max_m |scale| · r^{−j}, the
+            rounding level of the rule, is returned as exactly 0.
+
+        Returns
+        -------
+        ndarray, shape (P, J, ...)
+
+        Raises
+        ------
+        UnsupportedModelError
+            If r^{−j} overflows (a circle too small for the orders asked: a pole very close
+            to, but not at, s = 0).
+        """
+        orders = np.asarray(orders)
+        extra = values.ndim - 2
+        unit = np.exp(1j * np.angle(self.s))[:, :, None] ** (-orders)  # (P, M, J)
+        unit = unit.reshape(*unit.shape, *(1,) * extra)
+        with np.errstate(over="ignore"):
+            r_power = self.radius[:, None] ** (-orders.astype(float))  # (P, J)
+        if not np.all(np.isfinite(r_power)):
+            raise UnsupportedModelError(
+                f"the expansion circle |s| = {self.radius.min():.3g} rad/s is too small for "
+                f"Laurent orders {orders.min()} … {orders.max()}: a pole very close to s = 0"
+            )
+        r_power = r_power.reshape(*r_power.shape, *(1,) * extra)
+        coef = np.mean(values[:, :, None] * unit, axis=1).real * r_power
+        size = np.abs(values if scale is None else scale).max(axis=1)[:, None]
+        floor = LAURENT_RTOL * size * r_power
+        return np.where(np.abs(coef) > floor, coef, 0.0)
+
+
+def _step_states(A: NDArray, B: NDArray, t: NDArray) -> NDArray:
+    """States of ẋ = A x + B (a unit step), x(0) = 0, at uniform times t.
+
+    Exact discretization: [[Φ, Γ], [0, 1]] = exp([[A, B], [0, 0]] Δt), x_{k+1} = Φ x_k + Γ
+    (python-control's ``forced_response`` for a constant input), batched over realizations.
+
+    Parameters
+    ----------
+    A : ndarray, shape (U, N, N)
+    B : ndarray, shape (U, N)
+    t : ndarray, shape (n_t,)
+        Uniform times from 0 (s).
+
+    Returns
+    -------
+    ndarray, shape (U, n_t, N)
+    """
+    U, N = B.shape
+    x = np.zeros((U, t.size, N))
+    if t.size < 2 or N == 0:
+        return x
+    M = np.zeros((U, N + 1, N + 1))
+    M[:, :N, :N] = A * (t[1] - t[0])
+    M[:, :N, N] = B * (t[1] - t[0])
+    E = scipy.linalg.expm(M)
+    Phi, Gamma = E[:, :N, :N], E[:, :N, N]
+    for i in range(1, t.size):
+        x[:, i] = np.einsum("uij,uj->ui", Phi, x[:, i - 1]) + Gamma
+    return x
+
+
+def _laurent(
+    A: NDArray, B: NDArray, C: NDArray, orders: NDArray, inverse: NDArray | None = None
+) -> NDArray:
+    """Laurent coefficients at s = 0 of y_p = C_p (sI − A_{u(p)})⁻¹ B_{u(p)} (SISO).
+
+    Parameters
+    ----------
+    A, B : ndarray, shapes (U, N, N), (U, N)
+    C : ndarray, shape (P, N)
+    orders : ndarray of int, shape (J,)
+    inverse : ndarray of int, shape (P,), optional
+        Realization u(p) of each output row; p itself by default.
+
+    Returns
+    -------
+    ndarray, shape (P, J)
+        Coefficients below their rounding floor are 0 (:meth:`ZeroExpansion.coefficients`),
+        and so are those of orders below −n_0, n_0 the eigenvalues of A at s = 0.
+    """
+    U, N = B.shape
+    inv = np.arange(U) if inverse is None else inverse
+    ex = ZeroExpansion.from_realization(A, B[..., None], np.broadcast_to(np.eye(N), (U, N, N)))
+    X = ex.Y[..., 0]  # (U, M, N) = (sI − A)⁻¹ B on the circle
+    values = np.zeros((inv.size, X.shape[1]), dtype=complex)
+    for i in range(N):
+        values += C[:, i, None] * X[inv, :, i]
+    rows = ZeroExpansion(n_zero=ex.n_zero[inv], radius=ex.radius[inv], s=ex.s[inv], Y=values)
+    # A pole at s = 0 has at most the order n_0 (the eigenvalues there); below it the rule
+    # would only return aliases of the Taylor part.
+    below = orders[None, :] < -rows.n_zero[:, None]
+    return np.where(below, 0.0, rows.coefficients(values, np.maximum(orders, -rows.n_zero.max())))
+
+
+def _settling(poles: NDArray) -> NDArray:
+    """Whether each pole lets a step response settle: Re λ < 0, or λ at s = 0."""
+    top = np.abs(poles).max(axis=-1, keepdims=True, initial=0.0)
+    at_zero = np.abs(poles) <= ZERO_POLE_RTOL * top
+    return at_zero | (poles.real < -ZERO_POLE_RTOL * top)
+
+
+def _require_set_point(
+    pole: NDArray, settles: NDArray, shape: tuple[int, ...], subject: str, remedy: str
+) -> None:
+    """Raise NoSetPointError where a step response has no finite steady state.
+
+    Parameters
+    ----------
+    pole : ndarray, shape (P, q)
+        Laurent coefficients of orders −q … −1 at s = 0 of each response's transfer function.
+    settles : ndarray of bool, shape (P,)
+        No pole off s = 0 on the imaginary axis or in the right half-plane.
+    shape : tuple of int
+        Batch shape of the P responses.
+    subject, remedy : str
+        What the transfer function is (e.g. "Y_eo") and what the caller can do instead.
+    """
+    grows = np.any(pole != 0, axis=-1)
+    if np.any(grows):
+        i = int(np.argmax(grows))
+        j = int(np.argmax(pole[i] != 0))
+        order = pole.shape[-1] - j
+        where = tuple(int(x) for x in np.unravel_index(i, shape)) if shape else ()
+        growth = (
+            f"ramps with slope {pole[i, j]:.6g} (its units per second)"
+            if order == 1
+            else f"grows like t^{order - 1} (coefficient {pole[i, j]:.6g} of s^-{order})"
+        )
+        raise NoSetPointError(
+            f"{subject} has a pole of order {order} at s = 0 for {int(grows.sum())} of "
+            f"{grows.size} responses (first at index {where}): its unit-step response {growth} "
+            "(integral action), so the ITAE of eq. 2.25 has no set point to measure the error "
+            f"against; {remedy}"
+        )
+    if not np.all(settles):
+        i = int(np.argmin(settles))
+        where = tuple(int(x) for x in np.unravel_index(i, shape)) if shape else ()
+        raise NoSetPointError(
+            f"{subject} has a pole on the imaginary axis (off s = 0) or in the right half-plane "
+            f"for {int((~settles).sum())} of {settles.size} responses (first at index {where}): "
+            "its step response does not settle, so the ITAE of eq. 2.25 has no set point; "
+            f"{remedy}"
+        )
 
 
 def _axis_index(axis: int | str) -> int:
@@ -213,6 +452,27 @@ class TwoPortBasis:
             raise ShapeError(f"regulator responses must end with n_omega = {self.omega.size}")
         g = np.stack([go, ge], axis=-1)  # (..., n_omega, 2)
         return Y0 + n[..., :, None] * g[..., None, :]
+
+
+@dataclass(frozen=True, kw_only=True)
+class AxisFactors:
+    """Per-axis two-port as Y(s) = Y₀(s) + n(s) [G_o(s), G_e(s)] (:meth:`TwoPort.axis_factors`).
+
+    Attributes
+    ----------
+    A, B, C : ndarray, shapes (N, N), (N, 3), (2, N)
+        Strictly proper realization of H = [Y₀ | n]: inputs F_o, −F_e and the desired
+        velocity of the regulator path, outputs V_o, V_e.
+    regulator_o, regulator_e : tuple of ndarray
+        Batched realizations (A_g, B_g, C_g, D_g) of the regulators, shapes (*batch, r, r),
+        (*batch, r, 1), (*batch, 1, r), (*batch, 1, 1).
+    """
+
+    A: NDArray
+    B: NDArray
+    C: NDArray
+    regulator_o: tuple[NDArray, NDArray, NDArray, NDArray]
+    regulator_e: tuple[NDArray, NDArray, NDArray, NDArray]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -596,6 +856,78 @@ class TwoPort:
         k = _axis_index(axis)
         return self._state_space([k, 6 + k])
 
+    def axis_factors(self, axis: int | str) -> AxisFactors:
+        """The per-axis two-port factored as Y(s) = Y₀(s) + n(s) [G_o(s), G_e(s)].
+
+        H = [Y₀ | n] is regulator-independent: Y₀ the two-port with the regulators off, n the
+        port velocities' response to the desired velocity of the regulator path (outer-loop
+        path factor included). A whole regulator grid shares one H; only the SISO regulators
+        differ.
+
+        Parameters
+        ----------
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+
+        Returns
+        -------
+        AxisFactors
+        """
+        if self.variant != "physical":
+            raise UnsupportedModelError(
+                f"realizations are available for the physical variant only, got {self.variant!r}"
+            )
+        k = _axis_index(axis)
+        ports = [k, 6 + k]
+        n = self.linearization.n
+        mech = self._mechanical_state_space()
+        Am, Bm, Cm = mech.A, mech.B, mech.C[ports]
+        Bt = Bm[:, :n] @ self._stacked_jacobian[ports].T
+        Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
+        p = self.outer_loop.path_state_space()
+        Ap, Bp, Cp, Dp = (np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
+        nm, npth = Am.shape[0], Ap.shape[0]
+        A = np.zeros((nm + npth, nm + npth))
+        A[:nm, :nm], A[:nm, nm:], A[nm:, nm:] = Am, Bv @ Cp, Ap
+        B = np.zeros((nm + npth, 3))
+        B[:nm, :2], B[:nm, 2:], B[nm:, 2:] = Bt, Bv @ Dp, Bp
+        C = np.zeros((2, nm + npth))
+        C[:, :nm] = Cm
+        shape = np.broadcast_shapes(self.regulator_o.batch_shape, self.regulator_e.batch_shape)
+        regulators = tuple(
+            tuple(np.broadcast_to(x, (*shape, *x.shape[-2:])) for x in reg.realization())
+            for reg in (self.regulator_o, self.regulator_e)
+        )
+        return AxisFactors(A=A, B=B, C=C, regulator_o=regulators[0], regulator_e=regulators[1])
+
+    def axis_factor_response(
+        self, omega: ArrayLike, axis: int | str
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        """H = [Y₀ | n] and the regulators of :meth:`axis_factors` on a frequency grid.
+
+        Parameters
+        ----------
+        omega : array_like, shape (n_omega,)
+            Frequencies (rad/s), positive.
+        axis : int or str
+            "x", "y", "z", "rx", "ry" or "rz".
+
+        Returns
+        -------
+        H : ndarray, shape (n_omega, 2, 3)
+        g_o, g_e : ndarray, shape (*batch, n_omega)
+            The regulators as run by the outer loop, broadcast to the two-port's batch shape.
+        """
+        b = self.basis(omega)
+        k = _axis_index(axis)
+        idx = [k, 6 + k]
+        H = np.concatenate(
+            [b.Y0[:, idx][:, :, idx], (b.N[:, idx, k] * b.path[:, None])[:, :, None]], axis=-1
+        )
+        go, ge = self._regulator_responses(b.omega)
+        shape = np.broadcast_shapes(go.shape, ge.shape)
+        return H, np.broadcast_to(go, shape), np.broadcast_to(ge, shape)
+
     def axis_realization(self, axis: int | str) -> tuple[NDArray, NDArray, NDArray]:
         """Batched state-space realization of the per-axis two-port over the regulator grid.
 
@@ -656,9 +988,21 @@ class TwoPort:
     ) -> tuple[NDArray, NDArray, NDArray]:
         """Step response of Y_eo (operator force → environment-port velocity) per parameter set.
 
-        Y_eo = H₁ + H₂ g_o with H₁ the mechanical path and H₂ the regulator path of the axis.
-        For structures whose overall gain is one parameter (the admittance), the response is
-        simulated once per distinct value of the other parameters and scaled.
+        Y_eo = H₁ + H₂ g_o with H₁ the mechanical path and H₂ the regulator path of the axis
+        (outer-loop path factor included). The regulator is applied to H₂'s output: with w the
+        step response of H₂ and x_g the states of g_o's canonical realization driven by w,
+        y = y₁ + C_g x_g + D_g w. The states depend on g_o's denominator only, so one batched
+        exact discretization (x_{k+1} = e^{AΔt} x_k + ∫₀^Δt e^{Aτ} dτ B, from the matrix
+        exponential of [[A, B], [0, 0]] Δt, as python-control's ``step_response`` for a step)
+        per distinct denominator serves every numerator of the grid
+        (:meth:`~compliant.controllers.Regulator.realization_groups`).
+
+        The set point is the steady state of the response (eqs. 2.22, 2.25): the s⁰ coefficient
+        of Y_eo's Laurent series at s = 0 (:class:`ZeroExpansion`), Y_eo(0) when Y_eo has no
+        pole there. With integral action (a pole of g_o at s = 0) Y_eo has the pole
+        n_e(0) a/s, a the residue of g_o and n_e(0) = (J_e J_w⁺)_kk (1 for the translation
+        axes of the physical two-port): the environment-port velocity ramps under a constant
+        operator force and there is no set point (:class:`~compliant.errors.NoSetPointError`).
 
         Parameters
         ----------
@@ -676,7 +1020,18 @@ class TwoPort:
         y : ndarray, shape (*batch, n_samples)
             Velocity response to a unit force step (m/s per N).
         set_point : ndarray, shape (*batch,)
-            Y_eo(0), the steady-state value the ITAE error is measured against.
+            The steady state of y (m/s per N) the ITAE error is measured against.
+
+        Raises
+        ------
+        NoSetPointError
+            If Y_eo has a pole at s = 0 (the response ramps: integral action), on the
+            imaginary axis or in the right half-plane, for some parameter set; the message
+            names how many sets, the first one and the slope or the poles.
+        UnsupportedModelError
+            For the seed variant.
+        ParameterError
+            If ``tau`` or ``n_samples`` is out of range.
         """
         if self.variant != "physical":
             raise UnsupportedModelError(
@@ -688,31 +1043,56 @@ class TwoPort:
         n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
         n = self.linearization.n
         t = np.linspace(0.0, tau, n_samples)
-        mech = self._mechanical_state_space()[[6 + k], :]
-        H1 = mech[:, :n] * self._stacked_jacobian[[k]].T
-        H2 = mech[:, n:] * self._redundancy_resolution[:, [k]] * self.outer_loop.path_state_space()
-        y1 = np.asarray(control.step_response(H1, T=t).outputs).reshape(-1)
+        mech = self._mechanical_state_space()
+        Am, Bm, Ce = mech.A, mech.B, mech.C[6 + k]
+        Bt = Bm[:, :n] @ self._stacked_jacobian[k]
+        Bv = Bm[:, n:] @ self._redundancy_resolution[:, k]
+        p = self.outer_loop.path_state_space()
+        Ap, Bp, Cp, Dp = (np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
+        nm, npth = Am.shape[0], Ap.shape[0]
+        nh = nm + npth  # H₂ = mechanical response to v_d, after the path factor
+        Ah = np.zeros((nh, nh))
+        Ah[:nm, :nm], Ah[:nm, nm:], Ah[nm:, nm:] = Am, np.outer(Bv, Cp[0]), Ap
+        Bh = np.concatenate([Bv * Dp[0, 0], Bp[:, 0]])
+        Ch = np.concatenate([Ce, np.zeros(npth)])
+        y1 = _step_states(Am[None], Bt[None], t)[0] @ Ce
         reg = self.regulator_o
         shape = reg.batch_shape
-        params = {name: np.broadcast_to(v, shape) for name, v in reg.parameters().items()}
-        gains = reg._gain_parameters
-        scale = np.ones(shape)
-        if len(gains) == 1:
-            scale = params[gains[0]].astype(float)
-            params[gains[0]] = np.ones(shape)
-        keys = np.stack([params[name].ravel() for name in reg.parameter_names], axis=-1)
-        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-        y2 = np.empty((unique.shape[0], n_samples))
-        dc2 = np.empty(unique.shape[0])
-        h2_dc = float(np.real(H2.dcgain()))
-        for i, row in enumerate(unique):
-            one = type(reg)(**dict(zip(reg.parameter_names, row, strict=True)))
-            sys = H2 * one.state_space()
-            y2[i] = np.asarray(control.step_response(sys, T=t).outputs).reshape(-1)
-            dc2[i] = h2_dc * float(np.real(one.dc_gain()))
-        y = y1 + scale.reshape(-1, 1) * y2[inverse.ravel()]
-        set_point = float(np.real(H1.dcgain())) + scale.ravel() * dc2[inverse.ravel()]
-        return t, y.reshape(*shape, n_samples), set_point.reshape(shape)
+        size = int(np.prod(shape))
+        q = nh + max(int(np.shape(reg._num_den()[1])[-1]) - 1, 0)  # bounds the pole order
+        orders = np.arange(-q, 1)
+        h1 = _laurent(Am[None], Bt[None], Ce[None], orders)[0]
+        y = np.empty((size, t.size))
+        laurent = np.empty((size, orders.size))
+        settles = np.empty(size, dtype=bool)
+        mech_settles = bool(np.all(_settling(np.linalg.eigvals(Ah))))
+        for group in reg.realization_groups():
+            U, r = group.A.shape[0], group.A.shape[-1]
+            A = np.zeros((U, nh + r, nh + r))
+            A[:, :nh, :nh] = Ah
+            if r:
+                A[:, nh, :nh] = Ch  # the regulator filters H₂'s output w = C_h x_h
+            A[:, nh:, nh:] = group.A
+            B = np.zeros((U, nh + r))
+            B[:, :nh] = Bh
+            x = _step_states(A, B, t)
+            rows, inv = group.index, group.inverse
+            y[rows] = y1 + group.D[:, None] * (x[..., :nh] @ Ch)[inv]
+            for c in range(r):
+                y[rows] += group.C[:, c, None] * x[inv, :, nh + c]
+            out = np.concatenate([group.D[:, None] * Ch, group.C], axis=-1)  # y₂ = out · x
+            laurent[rows] = h1 + _laurent(A, B, out, orders, inv)
+            regulator_poles = np.linalg.eigvals(group.A) if r else np.zeros((U, 0))
+            settles[rows] = mech_settles & np.all(_settling(regulator_poles), axis=-1)[inv]
+        _require_set_point(
+            laurent[:, :-1],
+            settles,
+            shape,
+            f"Y_eo of the {AXES[k]} axis",
+            "the environment-port velocity of an open two-port integrates a constant operator "
+            "force; a regulator without a pole at s = 0 (or a coupled loop) has a steady state",
+        )
+        return t, y.reshape(*shape, t.size), laurent[:, -1].reshape(shape)
 
     def reduced_axis_model(
         self, axis: int | str, threshold: float = 1e-7, omega: ArrayLike | None = None

@@ -106,3 +106,35 @@ def test_subset_keeps_the_shared_robot_part(robot):
     assert sub.size == 2
     w = np.array([10.0, 100.0])
     np.testing.assert_allclose(sub.at(np.array([0, 1]), w), factored.at(np.array([3, 1]), w))
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_expansion_about_zero_from_factors_matches_the_full_realization(robot, name):
+    from compliant.twoport.model import ZeroExpansion
+
+    regulator, loop = CASES[name]
+    tp = TwoPort.from_robot(robot, KUKA_LWR4_POSES["fig_2_13"], regulator_o=regulator,
+                            outer_loop=loop)  # fmt: skip
+    f = tp.axis_factors("z")
+    P = int(np.prod(regulator.batch_shape))
+    flat = lambda x: x.reshape(P, *x.shape[-2:])  # noqa: E731
+    regs = tuple(tuple(flat(x) for x in r) for r in (f.regulator_o, f.regulator_e))
+    factored = ZeroExpansion.from_factors(f.A, f.B, f.C, regs)
+    full = ZeroExpansion.from_realization(*(flat(x) for x in tp.axis_realization("z")))
+    np.testing.assert_array_equal(factored.n_zero, full.n_zero)
+    np.testing.assert_allclose(factored.radius, full.radius, rtol=1e-9)
+    scale = np.abs(full.Y).max()
+    np.testing.assert_allclose(factored.Y, full.Y, rtol=0, atol=1e-9 * scale)
+    orders = np.arange(-3, 6)
+    np.testing.assert_allclose(
+        factored.coefficients(factored.Y[..., 1, 1], orders),
+        full.coefficients(full.Y[..., 1, 1], orders),
+        rtol=1e-6, atol=1e-12 * scale,
+    )  # fmt: skip
+    # The DFT form of the coefficients is the trapezoid rule of Cauchy's integral itself.
+    theta = np.angle(full.s)
+    direct = np.mean(full.Y[..., 1, 1][:, :, None] * np.exp(-1j * theta[:, :, None] * orders),
+                     axis=1).real * full.radius[:, None] ** (-orders.astype(float))  # fmt: skip
+    got = full.coefficients(full.Y[..., 1, 1], orders)
+    kept = got != 0
+    np.testing.assert_allclose(got[kept], direct[kept], rtol=1e-9, atol=1e-12 * scale)

@@ -234,8 +234,13 @@ def _nominal(
     realization: tuple[NDArray, NDArray, NDArray],
     operator: UncertainImpedance,
     environment: UncertainImpedance,
+    expansion: ZeroExpansion | None = None,
 ) -> tuple[NDArray, NDArray, _ZeroEnd]:
-    """:func:`nominal_stability` and the loop's expansion at s = 0 it is decided with."""
+    """:func:`nominal_stability` and the loop's expansion at s = 0 it is decided with.
+
+    ``expansion``: the two-ports sampled about s = 0 (flat batch), when known cheaper than
+    from the realization (a regulator grid on one robot, :meth:`ZeroExpansion.from_factors`).
+    """
     A, B, C = realization
     batch = np.broadcast_shapes(A.shape[:-2], B.shape[:-2], C.shape[:-2])
     (mo, co, ko), (me, ce, ke) = operator.nominal, environment.nominal
@@ -255,7 +260,10 @@ def _nominal(
     Acl[..., :N, N:] = B @ Uxi
     Acl[..., N:, :N] = C[..., springs, :]
     poles = np.linalg.eigvals(Acl)
-    end = _ZeroEnd.from_realization(realization, operator, environment, batch)
+    if expansion is None:
+        end = _ZeroEnd.from_realization(realization, operator, environment, batch)
+    else:
+        end = _ZeroEnd.from_expansion(expansion, operator, environment, batch)
     structural = nk + end.n_zero - end.order
     order = np.argsort(np.abs(poles), axis=-1)
     poles = np.take_along_axis(poles, order, axis=-1)
@@ -409,7 +417,19 @@ class _ZeroEnd:
             np.broadcast_to(x, (*batch, *x.shape[-2:])).reshape(-1, *x.shape[-2:])
             for x in realization
         ]
-        ex = ZeroExpansion.from_realization(*flat)
+        return cls.from_expansion(
+            ZeroExpansion.from_realization(*flat), operator, environment, batch
+        )
+
+    @classmethod
+    def from_expansion(
+        cls,
+        ex: ZeroExpansion,
+        operator: UncertainImpedance,
+        environment: UncertainImpedance,
+        batch: tuple[int, ...],
+    ) -> _ZeroEnd:
+        """The loop about s = 0 from the two-ports' samples on their circles (flat batch)."""
         Y = ex.Y
         det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
         det_scale = np.abs(Y[..., 0, 0] * Y[..., 1, 1]) + np.abs(Y[..., 0, 1] * Y[..., 1, 0])
@@ -578,6 +598,8 @@ class _Problem:
     rational: bool  # the response is the realization's (no delay): certifiable
     # callable: two-port indices -> their modal form (shared robot part), or None
     modal_form: object = None
+    # callable: () -> the two-ports' ZeroExpansion (flat batch), or None
+    expansion: object = None
 
 
 def _lti_realization(sys: control.LTI) -> control.StateSpace:
@@ -618,6 +640,18 @@ def _factored_form(
     regulators = tuple(tuple(flat(x) for x in r) for r in (f.regulator_o, f.regulator_e))
     responses = tuple(g.reshape(-1, omega.size)[index] for g in (go, ge))
     return FactoredModalForm.from_factors(f.A, f.B, f.C, regulators, omega, H, responses)
+
+
+def _factored_expansion(twoport: TwoPort, axis: int | str) -> ZeroExpansion:
+    """The TwoPort's two-ports about s = 0 from the shared robot part and the regulators."""
+    f = twoport.axis_factors(axis)
+    flat = lambda x: x.reshape(-1, *x.shape[-2:])  # noqa: E731
+    regulators = tuple(tuple(flat(x) for x in r) for r in (f.regulator_o, f.regulator_e))
+    return ZeroExpansion.from_factors(f.A, f.B, f.C, regulators)
+
+
+def _expansion(prob: _Problem) -> ZeroExpansion | None:
+    return prob.expansion() if prob.expansion is not None else None
 
 
 def _modal_form(prob: _Problem, index: NDArray, omega: NDArray) -> ModalForm | FactoredModalForm:
@@ -739,6 +773,7 @@ def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Proble
             "pade" if delayed else "poles",
             not delayed,
             lambda index: _factored_form(twoport, axis, omega, index),
+            lambda: _factored_expansion(twoport, axis),
         )
     if isinstance(twoport, control.TransferFunction | control.StateSpace):
         if twoport.ninputs != 2 or twoport.noutputs != 2:
@@ -1205,7 +1240,7 @@ def robust_stability_margin(
         if nominal_stable is not None:
             raise ParameterError("nominal_stable is decided from the model; do not state it")
         prob = _problem(twoport, w, axis)
-        stable, _, zero_end = _nominal(prob.realization, operator, environment)
+        stable, _, zero_end = _nominal(prob.realization, operator, environment, _expansion(prob))
     if method == "mu":
         search = "grid"
     elif search == "certified" and not prob.rational:
@@ -1435,7 +1470,7 @@ def complementary_stability(
             "complementary_stability needs a rational model (no delay); use "
             "robust_stability_margin, which states what it could check"
         )
-    stable, _, zero_end = _nominal(prob.realization, operator, environment)
+    stable, _, zero_end = _nominal(prob.realization, operator, environment, _expansion(prob))
     batch = prob.Y.shape[:-3]
     n = int(np.prod(batch))
     wi = np.tile(np.arange(w.size), n)

@@ -55,6 +55,33 @@ LAURENT_RTOL = 1e-9
 LAURENT_BLOCK = 4_000_000
 
 
+def _zero_poles_and_radius(lam: NDArray) -> tuple[NDArray, NDArray]:
+    """Eigenvalues at s = 0 and the expansion circle's radius from eigenvalue moduli (P, N).
+
+    Raises
+    ------
+    UnsupportedModelError
+        If a non-zero eigenvalue is within 10³ times the spread of those at s = 0.
+    """
+    top = lam.max(axis=-1, initial=0.0)
+    at_zero = lam <= ZERO_POLE_RTOL * top[:, None]
+    n_zero = at_zero.sum(axis=-1)
+    rho = np.where(at_zero, np.inf, lam).min(axis=-1, initial=np.inf)
+    spread = np.where(at_zero, lam, 0.0).max(axis=-1, initial=0.0)
+    if np.any(rho <= 1e3 * spread):
+        i = int(np.argmax(rho <= 1e3 * spread))
+        raise UnsupportedModelError(
+            f"a pole of modulus {rho[i]:.3g} rad/s is too close to the {n_zero[i]} poles at "
+            f"s = 0 (spread {spread[i]:.3g} rad/s) to separate them"
+        )
+    return n_zero, np.where(np.isfinite(rho), rho / 2.0, 1.0)
+
+
+def _circle_points(n_zero: NDArray) -> int:
+    """Number M of points on the circle (even): enough for the pole order at s = 0."""
+    return 2 * max(LAURENT_POINTS // 2, 4 * (int(n_zero.max(initial=0)) + 4))
+
+
 @dataclass(frozen=True)
 class ZeroExpansion:
     """Batched realizations sampled on a circle about s = 0, for their Laurent series there.
@@ -97,19 +124,8 @@ class ZeroExpansion:
         A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
         P, N = A.shape[0], A.shape[-1]
         lam = np.abs(np.linalg.eigvals(A)) if N else np.zeros((P, 0))
-        top = lam.max(axis=-1, initial=0.0)
-        at_zero = lam <= ZERO_POLE_RTOL * top[:, None]
-        n_zero = at_zero.sum(axis=-1)
-        rho = np.where(at_zero, np.inf, lam).min(axis=-1, initial=np.inf)
-        spread = np.where(at_zero, lam, 0.0).max(axis=-1, initial=0.0)
-        if np.any(rho <= 1e3 * spread):
-            i = int(np.argmax(rho <= 1e3 * spread))
-            raise UnsupportedModelError(
-                f"a pole of modulus {rho[i]:.3g} rad/s is too close to the {n_zero[i]} poles at "
-                f"s = 0 (spread {spread[i]:.3g} rad/s) to separate them"
-            )
-        radius = np.where(np.isfinite(rho), rho / 2.0, 1.0)
-        M = 2 * max(LAURENT_POINTS // 2, 4 * (int(n_zero.max(initial=0)) + 4))
+        n_zero, radius = _zero_poles_and_radius(lam)
+        M = _circle_points(n_zero)
         theta = 2.0 * np.pi * (np.arange(M) + 0.5) / M
         s = radius[:, None] * np.exp(1j * theta)
         # Real systems: Y(s̄) = conj Y(s), and θ_{M−1−m} = 2π − θ_m, so half the points suffice.
@@ -121,6 +137,67 @@ class ZeroExpansion:
             pencil = s[sl, :half, None, None] * np.eye(N) - A[sl, None]
             rhs = np.broadcast_to(B[sl, None], (*pencil.shape[:2], N, B.shape[-1]))
             Y[sl, :half] = C[sl, None] @ np.linalg.solve(pencil, rhs)
+        Y[:, half:] = np.conj(Y[:, half - 1 :: -1])
+        return cls(n_zero=n_zero, radius=radius, s=s, Y=Y)
+
+    @classmethod
+    def from_factors(
+        cls,
+        A: NDArray,
+        B: NDArray,
+        C: NDArray,
+        regulators: tuple[tuple[NDArray, ...], tuple[NDArray, ...]],
+    ) -> ZeroExpansion:
+        """As :meth:`from_realization` for Y = Y₀ + n [g_o, g_e] (:class:`AxisFactors`).
+
+        The full realization is block triangular (the regulators do not see the robot's
+        states), so its eigenvalues are those of H's A and of the regulators'. H = [Y₀ | n] is
+        sampled once per distinct circle radius, the regulators on every two-port's own circle.
+
+        Parameters
+        ----------
+        A, B, C : ndarray, shapes (N, N), (N, 3), (2, N)
+            The shared H.
+        regulators : pair of (A_g, B_g, C_g, D_g)
+            Flat batched realizations of g_o and g_e, shapes (P, r, r), (P, r, 1), (P, 1, r),
+            (P, 1, 1).
+
+        Raises
+        ------
+        UnsupportedModelError
+            As :meth:`from_realization`.
+        """
+        A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
+        P = regulators[0][0].shape[0]
+        shared = np.abs(np.linalg.eigvals(A)) if A.shape[0] else np.zeros(0)
+        own = [
+            np.abs(np.linalg.eigvals(Ag)) if Ag.shape[-1] else np.zeros((P, 0))
+            for Ag, *_ in regulators
+        ]
+        lam = np.concatenate([np.broadcast_to(shared, (P, shared.size)), *own], axis=-1)
+        n_zero, radius = _zero_poles_and_radius(lam)
+        M = _circle_points(n_zero)
+        half = M // 2
+        theta = 2.0 * np.pi * (np.arange(M) + 0.5) / M
+        s = radius[:, None] * np.exp(1j * theta)
+        unique, inverse = np.unique(radius, return_inverse=True)
+        su = unique[:, None] * np.exp(1j * theta[:half])
+        N = A.shape[0]
+        pencil = su[:, :, None, None] * np.eye(N) - A
+        H = C @ np.linalg.solve(pencil, np.broadcast_to(B, (*pencil.shape[:2], N, 3)))
+        H = H[inverse.reshape(-1)]  # (P, half, 2, 3)
+        g = []
+        for Ag, Bg, Cg, Dg in regulators:
+            r = Ag.shape[-1]
+            value = np.broadcast_to(Dg[:, None, 0, 0], (P, half)).astype(complex)
+            if r:
+                pen = s[:, :half, None, None] * np.eye(r) - Ag[:, None]
+                rhs = np.broadcast_to(Bg[:, None], (P, half, r, 1))
+                value = value + (Cg[:, None] @ np.linalg.solve(pen, rhs))[..., 0, 0]
+            g.append(value)
+        g = np.stack(g, axis=-1)  # (P, half, 2)
+        Y = np.zeros((P, M, 2, 2), dtype=complex)
+        Y[:, :half] = H[..., :2] + H[..., 2, None] * g[..., None, :]
         Y[:, half:] = np.conj(Y[:, half - 1 :: -1])
         return cls(n_zero=n_zero, radius=radius, s=s, Y=Y)
 
@@ -152,8 +229,10 @@ class ZeroExpansion:
         """
         orders = np.asarray(orders)
         extra = values.ndim - 2
-        unit = np.exp(1j * np.angle(self.s))[:, :, None] ** (-orders)  # (P, M, J)
-        unit = unit.reshape(*unit.shape, *(1,) * extra)
+        M = self.s.shape[1]
+        # Σ_m F(s_m) e^{−ijθ_m}, θ_m = 2π(m + ½)/M, is e^{−iπj/M} times the DFT at j mod M.
+        spectrum = np.fft.fft(values, axis=1)[:, orders % M]  # (P, J, ...)
+        shift = np.exp(-1j * np.pi * orders / M).reshape(-1, *(1,) * extra)
         with np.errstate(over="ignore"):
             r_power = self.radius[:, None] ** (-orders.astype(float))  # (P, J)
         if not np.all(np.isfinite(r_power)):
@@ -162,7 +241,7 @@ class ZeroExpansion:
                 f"Laurent orders {orders.min()} … {orders.max()}: a pole very close to s = 0"
             )
         r_power = r_power.reshape(*r_power.shape, *(1,) * extra)
-        coef = np.mean(values[:, :, None] * unit, axis=1).real * r_power
+        coef = (spectrum * shift).real / M * r_power
         size = np.abs(values if scale is None else scale).max(axis=1)[:, None]
         floor = LAURENT_RTOL * size * r_power
         return np.where(np.abs(coef) > floor, coef, 0.0)

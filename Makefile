@@ -30,6 +30,8 @@ test: $(STAMP)
 demo: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/compliant reproduce kazerooni --out out
 	MPLBACKEND=Agg $(VENV)/bin/compliant reproduce amplification --out out
+	MPLBACKEND=Agg $(VENV)/bin/compliant study run studies/demo.toml --out out/study
+	$(VENV)/bin/compliant report --out out
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check $(LINT_PATHS)

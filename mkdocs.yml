@@ -38,6 +38,7 @@ nav:
       - KUKA LWR 4+ model: kuka_lwr4.md
       - The bilateral two-port: twoport.md
       - Complementary stability: robust.md
+      - Optimization studies: study.md
   - API reference:
       - Overview: api/index.md
       - Impedance design: api/design.md
@@ -45,5 +46,6 @@ nav:
       - Controllers: api/controllers.md
       - Two-port and indices: api/twoport.md
       - Robust stability: api/robust.md
+      - Optimization studies: api/study.md
       - Plots and reports: api/plots.md
       - Errors: api/errors.md

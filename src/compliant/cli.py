@@ -1,4 +1,11 @@
-"""Command line: a thin layer over the public API, testable as ``main([...])``."""
+"""Command line: a thin layer over the public API, testable as ``main([...])``.
+
+``compliant reproduce NAME --out DIR`` writes a seed's reproduction;
+``compliant study run SPEC.toml --out DIR [--scheduler ADDRESS | --workers N]`` runs (or
+resumes) an optimization study and ``compliant study show DIR`` prints its optima;
+``compliant report --out DIR`` writes the HTML report of everything in DIR. Every error is
+one line on standard error with a non-zero exit code.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +13,8 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+
+from compliant.errors import CompliantError
 
 
 def _reproduce_kazerooni(out: Path) -> list[Path]:
@@ -27,12 +36,31 @@ REPRODUCTIONS: dict[str, Callable[[Path], list[Path]]] = {
 }
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
+    from compliant import __version__
+
     parser = argparse.ArgumentParser(
         prog="compliant",
         description="Design and verify interaction controllers of robot manipulators.",
     )
+    parser.add_argument("--version", action="version", version=f"compliant {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    report = sub.add_parser(
+        "report", help="write one self-contained HTML report of the results in a directory"
+    )
+    report.add_argument(
+        "--out", type=Path, default=Path("out"), help="results directory; default: out"
+    )
     rep = sub.add_parser("reproduce", help="reproduce a seed document's examples and figures")
     rep.add_argument("name", choices=sorted(REPRODUCTIONS), help="which reproduction to run")
     rep.add_argument(
@@ -41,17 +69,98 @@ def _parser() -> argparse.ArgumentParser:
         default=Path("out"),
         help="output directory (results go to OUT/NAME/); default: out",
     )
+    study = sub.add_parser("study", help="optimization studies (seed 000, §2.5–2.6)")
+    actions = study.add_subparsers(dest="action", required=True)
+    run = actions.add_parser(
+        "run",
+        help="run a study, resuming from what DIR already holds",
+        description="Evaluate every unit of the study that DIR does not hold yet, write each "
+        "to DIR as it finishes, then assemble the results in DIR/results. By default the "
+        "units run on all cores of this machine.",
+    )
+    run.add_argument("spec", type=Path, help="the study file (TOML, see docs/study.md)")
+    run.add_argument("--out", type=Path, required=True, help="results directory")
+    where = run.add_mutually_exclusive_group()
+    where.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS"
+    )
+    where.add_argument(
+        "--workers",
+        metavar="N",
+        type=_positive_int,
+        help="run on a Dask LocalCluster of N worker processes",
+    )
+    show = actions.add_parser("show", help="print the optimum table of a finished study")
+    show.add_argument("out", type=Path, help="results directory of the study")
     return parser
 
 
+def _study_run(spec_path: Path, out: Path, scheduler: str | None, workers: int | None) -> None:
+    from compliant.study import DaskExecutor, LocalExecutor, StudySpec, run_study
+
+    spec = StudySpec.from_toml(spec_path)
+    if scheduler is not None or workers is not None:
+        executor = DaskExecutor(address=scheduler, workers=workers)
+    else:
+        executor = LocalExecutor()
+    run = run_study(spec, out, executor=executor, progress=sys.stderr)
+    for path in sorted((run.store / "results").iterdir()):
+        print(path)
+    from compliant.study.summary import write_study_summary
+
+    for path in write_study_summary(run.results, Path(run.store) / "summary"):
+        print(path)
+
+
+def _study_show(out: Path) -> None:
+    import pandas as pd
+
+    from compliant.study import StudyResults
+
+    results = StudyResults.load(out)
+    spec = results.spec
+    table = results.optimum
+    print(f"study {spec.name!r} ({spec.digest[:12]}), results in {out}")
+    print(
+        f"{table['configuration'].nunique()} configurations x {len(spec.axes)} axes x "
+        f"{len(spec.structures)} structures; margin search: {spec.margin.search}; "
+        f"normalization: {spec.cost.normalization}, w = {list(spec.cost.weights)}"
+    )
+    if spec.margin.search != "certified":
+        print("margins are grid-limited: admissible sets are not certified over all frequencies")
+    print("optimum over the complementary-stable parameter sets:")
+    with pd.option_context("display.max_rows", None, "display.width", 200):
+        print(table.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
+
+    Input errors of the study commands (a malformed study file, a results directory of
+    another study) are printed as one line and give exit code 2.
+    """
     args = _parser().parse_args(argv)
-    if args.command == "reproduce":
-        written = REPRODUCTIONS[args.name](args.out)
-        for path in written:
-            print(path)
-        print(f"wrote {len(written)} files into {args.out / args.name}", file=sys.stderr)
+    command = args.command if args.command != "study" else f"study {args.action}"
+    try:
+        if args.command == "reproduce":
+            written = REPRODUCTIONS[args.name](args.out)
+            for path in written:
+                print(path)
+            print(f"wrote {len(written)} files into {args.out / args.name}", file=sys.stderr)
+        elif args.command == "report":
+            from compliant.report import write_report
+
+            print(write_report(args.out))
+        elif args.action == "run":
+            _study_run(args.spec, args.out, args.scheduler, args.workers)
+        else:
+            _study_show(args.out)
+    except (CompliantError, ConnectionError) as err:
+        print(f"compliant {command}: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:  # an --out that cannot be created or written
+        print(f"compliant {command}: error: {err.strerror or err}: {err.filename}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -89,8 +89,8 @@ def write_report(out_dir: str | Path, filename: str = "report.html") -> Path:
     Parameters
     ----------
     out_dir : str or Path
-        Directory whose sub-folders hold a ``summary.md`` and PNG figures (as written by
-        ``compliant reproduce``).
+        Directory whose sub-folders (or their sub-folders) hold a ``summary.md`` and PNG
+        figures (as written by ``compliant reproduce`` and ``compliant study run``).
     filename : str
         Name of the report inside ``out_dir``.
 
@@ -108,21 +108,26 @@ def write_report(out_dir: str | Path, filename: str = "report.html") -> Path:
     root = Path(out_dir)
     if not root.is_dir():
         raise ReportInputError(f"output directory {str(root)!r} does not exist")
-    folders = [p.parent for p in root.glob("*/summary.md")]
+    # A result folder, or one folder below it (a study store keeps its summary in summary/).
+    folders = [
+        p.parent for pattern in ("*/summary.md", "*/*/summary.md") for p in root.glob(pattern)
+    ]
     if not folders:
         raise ReportInputError(
             f"{str(root)!r} holds no results (no sub-folder with a summary.md); run "
             "`compliant reproduce kazerooni --out DIR` or `compliant reproduce amplification` first"
         )
     rank = {name: i for i, name in enumerate(SECTION_ORDER)}
-    folders.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
-    sections = [_section(folder, folder.name) for folder in folders]
+    keys = {f: f.relative_to(root).as_posix() for f in folders}
+    folders.sort(key=lambda f: (rank.get(keys[f].split("/")[0], len(rank)), keys[f]))
+    anchors = [keys[f].replace("/", "-") for f in folders]
+    sections = [_section(f, a) for f, a in zip(folders, anchors, strict=True)]
     from compliant import __version__
 
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     toc = "".join(
-        f'<li><a href="#{f.name}">{html.escape(title)}</a></li>'
-        for f, (title, _) in zip(folders, sections, strict=True)
+        f'<li><a href="#{a}">{html.escape(title)}</a></li>'
+        for a, (title, _) in zip(anchors, sections, strict=True)
     )
     page = (
         '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'

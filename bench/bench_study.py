@@ -1,0 +1,174 @@
+"""Benchmark of optimization studies (run on demand, not a test).
+
+    python bench/bench_study.py [--full DIR] [--units N] [--sample N]
+
+1. ``studies/demo.toml`` end to end on the default executor (all cores): time per stage.
+2. The same study on a Dask LocalCluster of 2 workers: time per stage and whether the results
+   are identical to the default run.
+3. For each structure of ``studies/full.toml``: ``--units`` sampled units (250 parameter sets
+   each, spread over the configurations, axes and the grid) evaluated in one vectorized call
+   each, against the same work done point by point (one margin call, one frequency response
+   and one step response per parameter set) on ``--sample`` sets of the first of them.
+4. The full study extrapolated from the sampled units: units and parameter sets per level,
+   CPU time, and wall time on this machine's cores. ``--full DIR`` runs it instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
+from compliant.robust import robust_stability_margin
+from compliant.study import (
+    DaskExecutor,
+    LocalExecutor,
+    StudySpec,
+    chunk_grid,
+    evaluate_unit,
+    level_zero_grids,
+    run_study,
+)
+from compliant.twoport import TwoPort, amplification_cost, itae, transparency_cost
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _identical(a, b) -> bool:
+    for name in a.datasets:
+        for da, db in zip(a.datasets[name], b.datasets[name], strict=True):
+            try:
+                xr.testing.assert_identical(da, db)
+            except AssertionError:
+                return False
+    return a.optimum.equals(b.optimum)
+
+
+def _stages(run) -> str:
+    return ", ".join(f"{k} {v:.1f} s" for k, v in run.stage_seconds.items())
+
+
+def _point_by_point(spec, robot, q, unit, index) -> float:
+    """Seconds for the unit's sets at ``index``, one call of each kind per set."""
+    structure = spec.structure(unit.structure)
+    t0 = time.perf_counter()
+    for i in index:
+        reg = structure.regulator({k: v[i] for k, v in unit.parameters.items()})
+        tp = TwoPort.from_robot(robot, q, regulator_o=reg, amplification=spec.amplification)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GridLimitedWarning)
+            try:
+                robust_stability_margin(
+                    tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=unit.axis
+                )
+            except UnstableNominalLoopError:
+                pass
+        Y = tp.axis_response(spec.cost_omega, unit.axis)
+        amplification_cost(Y, spec.amplification)
+        transparency_cost(Y)
+        try:
+            t, y, sp = tp.step_response_eo(unit.axis, tau=spec.cost.itae_horizon)
+            itae(t, y, sp)
+        except NoSetPointError:
+            pass
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", type=Path, help="run studies/full.toml into this directory")
+    parser.add_argument("--units", type=int, default=3, help="units sampled per structure")
+    parser.add_argument("--sample", type=int, default=10, help="sets done point by point")
+    args = parser.parse_args()
+    cores = os.cpu_count() or 1
+    print(f"# Study benchmark ({cores} cores)\n")
+
+    demo = StudySpec.from_toml(ROOT / "studies" / "demo.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        local = run_study(demo, Path(tmp) / "local", executor=LocalExecutor(), progress=None)
+        t_local = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        dask = run_study(demo, Path(tmp) / "dask", executor=DaskExecutor(workers=2), progress=None)
+        t_dask = time.perf_counter() - t0
+    per_set = local.unit_seconds.sum() / local.unit_sizes.sum()
+    print("## demo.toml end to end\n")
+    print(f"- {local.units} units, {local.unit_sizes.sum()} parameter sets")
+    print(f"- default ({local.executor}): {t_local:.1f} s; {_stages(local)}")
+    print(f"- {dask.executor}: {t_dask:.1f} s (cluster start and stop included); {_stages(dask)}")
+    print(f"- identical results: {'yes' if _identical(local.results, dask.results) else 'NO'}")
+    print(f"- unit time where it ran: {per_set * 1e3:.1f} ms per parameter set\n")
+
+    full = StudySpec.from_toml(ROOT / "studies" / "full.toml")
+    robot = full.robot.build()
+    t0 = time.perf_counter()
+    configurations = full.configurations.resolve(robot)
+    t_conf = time.perf_counter() - t0
+    grids = level_zero_grids(full, len(configurations))
+    units = {
+        s.name: [
+            u
+            for key, values in grids.items()
+            if key[0] == s.name
+            for u in chunk_grid(full, s, values, level=0, configuration=key[1], axis=key[2])
+        ]
+        for s in full.structures
+    }
+    rng = np.random.default_rng(0)
+    print("## full.toml: one unit against point by point\n")
+    print(f"configurations resolved in {t_conf:.2f} s\n")
+    print(
+        "| structure | units | sets | batched, s per unit | ms/set | point by point, ms/set "
+        "| ratio |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    seconds_per_set = {}
+    for name, us in units.items():
+        picks = [
+            us[int(k)] for k in rng.choice(len(us), size=min(args.units, len(us)), replace=False)
+        ]
+        times = []
+        for unit in picks:
+            t0 = time.perf_counter()
+            evaluate_unit(full, configurations[unit.configuration][1], unit)
+            times.append(time.perf_counter() - t0)
+        unit = picks[0]
+        index = rng.choice(unit.size, size=min(args.sample, unit.size), replace=False)
+        q = configurations[unit.configuration][1]
+        single = _point_by_point(full, robot, q, unit, index) / index.size
+        seconds_per_set[name] = sum(times) / sum(u.size for u in picks)
+        first = times[0] / unit.size
+        print(
+            f"| {name} | {', '.join(u.key for u in picks)} | {sum(u.size for u in picks)} | "
+            f"{', '.join(f'{t:.1f}' for t in times)} | {seconds_per_set[name] * 1e3:.1f} | "
+            f"{single * 1e3:.1f} | {single / first:.1f} (against {unit.key}) |"
+        )
+    n_sets = {name: sum(u.size for u in us) for name, us in units.items()}
+    cpu = sum(seconds_per_set[k] * n_sets[k] for k in n_sets)
+    levels = full.refinement.levels + 1
+    print("\n## full.toml extrapolated from the sampled units\n")
+    print(
+        f"- level 0: {sum(len(u) for u in units.values())} units, {sum(n_sets.values())} "
+        f"parameter sets ({', '.join(f'{k} {v}' for k, v in n_sets.items())})"
+    )
+    print(
+        f"- level 0: about {cpu:.0f} s of CPU, {cpu / cores:.0f} s of wall time on {cores} "
+        f"cores; all {levels} levels (refinement levels of the same size; a structure without "
+        f"a ranked set is not refined): about {levels * cpu / cores:.0f} s of wall time"
+    )
+    if args.full is not None:
+        t0 = time.perf_counter()
+        run = run_study(full, args.full)
+        print(f"\n## full.toml run: {time.perf_counter() - t0:.0f} s; {_stages(run)}")
+        print(f"- {run.units} units, {run.reused} reused, {run.computed} computed")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,166 @@
+"""Evaluation of one unit of a study: stability, margin and costs of a chunk of parameter sets.
+
+One :class:`~compliant.twoport.TwoPort` holds the whole chunk (its regulators carry the chunk's
+parameter arrays), so the margin (eq. 2.11), the frequency responses of C_β and C_T
+(eqs. 2.23–2.24) and the step responses of C_I (eq. 2.25) are computed for the chunk at once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import warnings
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
+from compliant.robots import ElasticJointRobot
+from compliant.robust import robust_stability_margin
+from compliant.study.spec import RobotSpec, StudySpec
+from compliant.study.units import Unit
+from compliant.twoport import TwoPort, amplification_cost, itae, transparency_cost
+
+__all__ = ["CAPPED_BY", "RESULT_FIELDS", "evaluate_unit"]
+
+#: What bounds a margin (``capped_by`` of :class:`~compliant.robust.RobustStabilityMargin`),
+#: by its code in the results.
+CAPPED_BY = ("", "mass", "zero frequency", "infinite frequency", "unstable nominal")
+#: The arrays :func:`evaluate_unit` returns, one entry per parameter set.
+RESULT_FIELDS = (
+    "nominal_stable",
+    "certified",
+    "margin",
+    "margin_lower",
+    "margin_upper",
+    "critical_frequency",
+    "capped_by",
+    "C_beta",
+    "C_T",
+    "C_I",
+)
+
+
+@lru_cache(maxsize=4)
+def _robot(spec: RobotSpec) -> ElasticJointRobot:
+    """The robot of a spec, built once per process."""
+    return spec.build()
+
+
+def _itae(t: NDArray, y: NDArray, set_point: NDArray) -> NDArray:
+    """C_I per response; ∞ where an (unstable) response overflows."""
+    finite = np.all(np.isfinite(y), axis=-1) & np.isfinite(set_point)
+    out = np.full(y.shape[:-1], np.inf)
+    if finite.any():
+        out[finite] = itae(t, y[finite], set_point[finite])
+    return out
+
+
+def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
+    """Nominal stability, robust stability margin and costs of every parameter set of a unit.
+
+    The operator regulator G_o has the unit's parameters (β_o = 1 in its gain) and the
+    environment regulator is G_e = G_o/β with β = ``spec.amplification`` (§2.5.2). The margin
+    is :func:`~compliant.robust.robust_stability_margin` against ``spec.operator`` and
+    ``spec.environment`` (eq. 2.11) with the study's search; C_β and C_T are eqs. 2.23–2.24 on
+    ``spec.cost_omega``; C_I is the ITAE (eq. 2.25) of the step response of Y_eo over the
+    horizon τ, against its set point.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+    q : ndarray, shape (n,)
+        The unit's configuration (rad).
+    unit : Unit
+        The unit.
+
+    Returns
+    -------
+    dict of str to ndarray, each of shape (unit.size,)
+        ``nominal_stable`` and ``certified`` (bool); ``margin``, ``margin_lower`` and
+        ``margin_upper`` (dimensionless, 0 for a nominally unstable loop);
+        ``critical_frequency`` (rad/s, NaN when capped or unstable); ``capped_by`` (int8
+        code into :data:`CAPPED_BY`); ``C_beta`` (–), ``C_T`` (m/(N·s)), ``C_I`` (m·s/N, ∞
+        where a nominally unstable response overflows, NaN where Y_eo has no set point: a
+        regulator with integral action).
+    """
+    structure = spec.structure(unit.structure)
+    n = unit.size
+    twoport = TwoPort.from_robot(
+        _robot(spec.robot),
+        q,
+        regulator_o=structure.regulator(unit.parameters),
+        amplification=spec.amplification,
+    )
+    out: dict[str, NDArray] = {}
+    with warnings.catch_warnings():
+        # A grid-limited search is the study's stated choice; the results say so.
+        warnings.simplefilter("ignore", GridLimitedWarning)
+        try:
+            m = robust_stability_margin(
+                twoport,
+                spec.operator,
+                spec.environment,
+                omega=spec.margin_omega,
+                axis=unit.axis,
+                search=spec.margin.search,
+                extend=spec.margin.extend,
+            )
+        except UnstableNominalLoopError:
+            m = None
+    if m is None:  # every set of the chunk is nominally unstable
+        out["nominal_stable"] = np.zeros(n, dtype=bool)
+        out["certified"] = np.zeros(n, dtype=bool)
+        for name in ("margin", "margin_lower", "margin_upper"):
+            out[name] = np.zeros(n)
+        out["critical_frequency"] = np.full(n, np.nan)
+        out["capped_by"] = np.full(n, CAPPED_BY.index("unstable nominal"), dtype=np.int8)
+    else:
+        out["nominal_stable"] = np.asarray(m.nominal_stable, dtype=bool).reshape(n)
+        out["certified"] = np.asarray(m.certified, dtype=bool).reshape(n)
+        out["margin"] = np.asarray(m.margin, dtype=float).reshape(n)
+        out["margin_lower"] = np.asarray(m.lower, dtype=float).reshape(n)
+        out["margin_upper"] = np.asarray(m.upper, dtype=float).reshape(n)
+        out["critical_frequency"] = np.asarray(m.critical_frequency, dtype=float).reshape(n)
+        capped = np.asarray(m.capped_by).reshape(n)
+        out["capped_by"] = np.array([CAPPED_BY.index(str(c)) for c in capped], dtype=np.int8)
+    Y = twoport.axis_response(spec.cost_omega, unit.axis)
+    out["C_beta"] = np.asarray(amplification_cost(Y, spec.amplification), dtype=float)
+    out["C_T"] = np.asarray(transparency_cost(Y), dtype=float)
+    out["C_I"] = _itae_costs(spec, q, unit, twoport)
+    return out
+
+
+def _itae_costs(spec: StudySpec, q: NDArray, unit: Unit, twoport: TwoPort) -> NDArray:
+    """C_I of every set of a unit; NaN where Y_eo has no set point.
+
+    With integral action (an infinite regulator DC gain) the open two-port's Y_eo ramps under
+    a constant operator force, so eq. 2.25 has no set point to measure the error against
+    (:class:`~compliant.errors.NoSetPointError`); such sets get NaN. The others are simulated
+    together; should the batch still have a set without a set point, each is simulated alone.
+    """
+    structure = spec.structure(unit.structure)
+    out = np.full(unit.size, np.nan)
+    keep = np.flatnonzero(np.isfinite(structure.regulator(unit.parameters).dc_gain()))
+
+    def costs(index: NDArray) -> NDArray:
+        tp = twoport
+        if index.size < unit.size:
+            regulator = structure.regulator({k: v[index] for k, v in unit.parameters.items()})
+            tp = TwoPort.from_robot(
+                _robot(spec.robot), q, regulator_o=regulator, amplification=spec.amplification
+            )
+        t, y, set_point = tp.step_response_eo(
+            unit.axis, tau=spec.cost.itae_horizon, n_samples=spec.cost.itae_samples
+        )
+        return _itae(t, np.asarray(y, dtype=float), np.asarray(set_point, dtype=float))
+
+    if keep.size:
+        try:
+            out[keep] = costs(keep)
+        except NoSetPointError:
+            for i in keep:
+                with contextlib.suppress(NoSetPointError):
+                    out[i] = costs(np.array([i]))[0]
+    return out

@@ -1,0 +1,386 @@
+"""Running a study: on all cores of this machine, or on a Dask distributed cluster.
+
+:func:`run_study` plans the units of each refinement level, evaluates those the results store
+does not hold yet on an executor, writes each finished unit to the store at once, and finally
+assembles the results. The executors differ only in where :func:`~compliant.study.evaluate_unit`
+runs; every unit is a deterministic function of the specification and its configuration, so
+every executor gives identical results, and a run that was killed and started again ends with
+the same results as one that was not.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Protocol, TextIO
+
+import numpy as np
+from numpy.typing import NDArray
+
+from compliant.errors import ParameterError
+from compliant.study.evaluate import evaluate_unit
+from compliant.study.progress import Progress, format_duration
+from compliant.study.results import StudyResults, assemble
+from compliant.study.scoring import Block
+from compliant.study.spec import StudySpec
+from compliant.study.store import ResultsStore
+from compliant.study.units import Grids, Unit, chunk_grid, level_zero_grids, refined_grid
+
+__all__ = ["DaskExecutor", "Executor", "LocalExecutor", "StudyRun", "run_study"]
+
+
+class Executor(Protocol):
+    """Where units run: a context manager that maps a function over argument tuples."""
+
+    def __enter__(self) -> Executor: ...
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None: ...
+
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]]
+    ) -> Iterator[tuple[int, Any]]:
+        """Yield (index into ``tasks``, ``fn(*tasks[index])``) as each finishes."""
+        ...
+
+    def describe(self) -> str:
+        """Words for the report, e.g. "this machine, 2 processes"."""
+        ...
+
+
+def _workers(workers: object) -> int:
+    """``workers`` as an int ≥ 1, ``os.cpu_count()`` for None."""
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
+    return workers
+
+
+class LocalExecutor:
+    """All cores of this machine, one process each, with no set-up.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of processes, ≥ 1; ``os.cpu_count()`` by default. With 1 the units run in the
+        calling process.
+    """
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = _workers(workers)
+        self._pool: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> LocalExecutor:
+        if self.workers > 1:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        return self
+
+    def __exit__(self, kind: object, value: object, traceback: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]]
+    ) -> Iterator[tuple[int, Any]]:
+        """Yield (index, result) as each task finishes.
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function (it is sent to the worker processes).
+        tasks : sequence of tuple
+            Its argument tuples.
+        """
+        if self._pool is None:
+            for i, args in enumerate(tasks):
+                yield i, fn(*args)
+            return
+        futures = {self._pool.submit(fn, *args): i for i, args in enumerate(tasks)}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+    def describe(self) -> str:
+        """Words for the report."""
+        if self.workers == 1:
+            return "this machine, in the calling process"
+        return f"this machine, {self.workers} processes"
+
+
+class DaskExecutor:
+    """A Dask distributed cluster: a running scheduler, or a local cluster started for the run.
+
+    Parameters
+    ----------
+    address : str, optional
+        Address of a running scheduler (``tcp://host:8786``); its workers need ``compliant``
+        installed.
+    workers : int, optional
+        Without ``address``: the number of worker processes of a
+        :class:`distributed.LocalCluster` (one thread each); ``os.cpu_count()`` by default.
+    """
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        if address is not None and workers is not None:
+            raise ParameterError("give a scheduler address or a number of workers, not both")
+        if address is not None and not (isinstance(address, str) and address):
+            raise ParameterError(f"address must be a scheduler address string, got {address!r}")
+        self.address = address
+        self.workers = _workers(workers)
+        self._client: Any = None
+        self._cluster: Any = None
+
+    def __enter__(self) -> DaskExecutor:
+        from distributed import Client, LocalCluster
+
+        if self.address is not None:
+            try:
+                self._client = Client(self.address)
+            except OSError as err:
+                raise ConnectionError(
+                    f"cannot reach the Dask scheduler at {self.address!r}: {err}"
+                ) from None
+        else:
+            self._cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
+            self._client = Client(self._cluster)
+        return self
+
+    def __exit__(self, kind: object, value: object, traceback: object) -> None:
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def map_unordered(
+        self, fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]]
+    ) -> Iterator[tuple[int, Any]]:
+        """Yield (index, result) as each task finishes on the cluster.
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function importable on the workers.
+        tasks : sequence of tuple
+            Its argument tuples.
+        """
+        from distributed import as_completed as dask_completed
+
+        futures = {self._client.submit(fn, *args, pure=False): i for i, args in enumerate(tasks)}
+        for future in dask_completed(list(futures)):
+            yield futures[future], future.result()
+
+    def describe(self) -> str:
+        """Words for the report."""
+        if self.address is not None:
+            return f"Dask scheduler {self.address}"
+        return f"Dask LocalCluster, {self.workers} workers"
+
+
+def timed_evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> tuple[dict[str, NDArray], float]:
+    """:func:`~compliant.study.evaluate_unit` and its duration (s) where it ran; an error is
+    annotated with the unit's key."""
+    t0 = time.perf_counter()
+    try:
+        out = evaluate_unit(spec, q, unit)
+    except Exception as err:
+        err.add_note(f"in study unit {unit.key}")
+        raise
+    return out, time.perf_counter() - t0
+
+
+@dataclass(frozen=True, kw_only=True)
+class StudyRun:
+    """What a run did.
+
+    Attributes
+    ----------
+    results : StudyResults
+        The assembled results.
+    store : Path
+        The results directory.
+    executor : str
+        Where the units ran.
+    units : int
+        Units of the study (all levels).
+    reused : int
+        Units found finished in the store.
+    computed : int
+        Units evaluated in this run.
+    stage_seconds : dict of str to float
+        Wall time of each stage of this run (s): ``configurations``, ``level 0``, …,
+        ``assembly``.
+    unit_seconds : ndarray
+        Time each unit took where it ran (s), for every unit of the study (also the reused
+        ones, as recorded when they were computed), in planning order.
+    unit_sizes : ndarray
+        Parameter sets of each unit, in the same order.
+    """
+
+    results: StudyResults
+    store: Path
+    executor: str
+    units: int
+    reused: int
+    computed: int
+    stage_seconds: dict[str, float]
+    unit_seconds: NDArray
+    unit_sizes: NDArray
+
+
+def _gather(
+    store: ResultsStore, units: list[Unit]
+) -> tuple[dict[str, NDArray], dict[str, NDArray], list[float]]:
+    """Concatenate the stored results (and parameters) of a grid's units in chunk order."""
+    parts = [store.load(u) for u in units]
+    seconds = [float(p.pop("seconds")) for p in parts]
+    block = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    params = {k: np.concatenate([u.parameters[k] for u in units]) for k in units[0].parameters}
+    return params, block, seconds
+
+
+def run_study(
+    spec: StudySpec,
+    out: str | Path,
+    *,
+    executor: Executor | None = None,
+    progress: TextIO | None = sys.stderr,
+) -> StudyRun:
+    """Run a study, resuming from what ``out`` already holds, and write its results there.
+
+    Level by level (app. 2.9.2): the units of the level are planned (level 0 from the grids;
+    level k from the stored results of the levels before), those not yet in the store are
+    evaluated on ``executor`` and each is written to the store as soon as it finishes. Then
+    the results are assembled and written to ``out/results`` (:meth:`StudyResults.save`).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+    out : str or Path
+        The results directory (:class:`~compliant.study.ResultsStore`).
+    executor : Executor, optional
+        :class:`LocalExecutor` (all cores of this machine) by default, or
+        :class:`DaskExecutor`.
+    progress : text stream, optional
+        Where progress is written (units done, rate, ETA, units reused); None for silence.
+
+    Returns
+    -------
+    StudyRun
+
+    Raises
+    ------
+    StudyStoreError
+        If ``out`` holds another study's results or another run is using it.
+    """
+    executor = executor or LocalExecutor()
+    report = Progress(progress)
+    stages: dict[str, float] = {}
+    t0 = time.perf_counter()
+    levels: list[Grids] = []
+    blocks: dict[tuple[int, str, int, str], tuple[dict[str, NDArray], Block]] = {}
+    seconds: list[float] = []
+    sizes: list[int] = []
+    n_units = n_reused = 0
+    with ResultsStore.lock(out):
+        store = ResultsStore.create(
+            out, spec, lambda: spec.configurations.resolve(spec.robot.build())
+        )
+        configurations = store.configurations
+        stages["configurations"] = time.perf_counter() - t0
+        with executor:
+            report.message(
+                f"running {spec.name!r} on {executor.describe()}, results in {store.root}"
+            )
+            for level in range(spec.refinement.levels + 1):
+                t_level = time.perf_counter()
+                grids = _plan(spec, level, len(configurations), blocks)
+                levels.append(grids)
+                planned = {
+                    key: chunk_grid(
+                        spec,
+                        spec.structure(key[0]),
+                        values,
+                        level=level,
+                        configuration=key[1],
+                        axis=key[2],
+                    )
+                    for key, values in grids.items()
+                }
+                units = [u for us in planned.values() for u in us]
+                finished = store.finished()
+                todo = [u for u in units if u.key not in finished]
+                n_units += len(units)
+                n_reused += len(units) - len(todo)
+                report.start(f"level {level}", len(units), len(units) - len(todo))
+                tasks = [(spec, configurations[u.configuration][1], u) for u in todo]
+                for i, (result, elapsed) in executor.map_unordered(timed_evaluate, tasks):
+                    store.save(todo[i], {**result, "seconds": np.array(elapsed)})
+                    report.advance()
+                report.finish()
+                for (s, c, a), us in planned.items():
+                    params, block, unit_seconds = _gather(store, us)
+                    blocks[(level, s, c, a)] = (params, block)
+                    seconds += unit_seconds
+                    sizes += [u.size for u in us]
+                stages[f"level {level}"] = time.perf_counter() - t_level
+        t_assembly = time.perf_counter()
+        results = assemble(spec, configurations, levels, blocks)
+        results.save(store.root / "results")
+        stages["assembly"] = time.perf_counter() - t_assembly
+    report.message(
+        f"done: {n_units} units, {n_reused} reused, {n_units - n_reused} computed in "
+        f"{format_duration(time.perf_counter() - t0)}; results in {store.root / 'results'}"
+    )
+    return StudyRun(
+        results=results,
+        store=store.root,
+        executor=executor.describe(),
+        units=n_units,
+        reused=n_reused,
+        computed=n_units - n_reused,
+        stage_seconds=stages,
+        unit_seconds=np.array(seconds),
+        unit_sizes=np.array(sizes),
+    )
+
+
+def _plan(
+    spec: StudySpec,
+    level: int,
+    n_configurations: int,
+    blocks: dict[tuple[int, str, int, str], tuple[dict[str, NDArray], Block]],
+) -> Grids:
+    """The grids of a level: the structures' own (level 0) or refined from the levels before."""
+    if level == 0:
+        return level_zero_grids(spec, n_configurations)
+    grids: Grids = {}
+    for c in range(n_configurations):
+        for a in spec.axes:
+            groups = {
+                s.name: [
+                    blocks[(k, s.name, c, a)] for k in range(level) if (k, s.name, c, a) in blocks
+                ]
+                for s in spec.structures
+            }
+            for s, values in refined_grid(spec, level, groups).items():
+                grids[(s, c, a)] = values
+    return grids

@@ -1,0 +1,114 @@
+"""A study's results as ``summary.md``, CSV tables and figures (for ``compliant report``).
+
+The summary claims only what the study computed: the optimum of every configuration, axis and
+structure over its verified complementary-stable sets, the controller comparison at the first
+configuration next to the seed's Table 2.1 (seed 000), and the map figures of every
+two-parameter structure there.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from compliant.study.comparison import controller_comparison
+from compliant.study.figures import map_figures
+from compliant.study.results import StudyResults
+
+__all__ = ["write_study_summary"]
+
+
+def _markdown(table: pd.DataFrame) -> list[str]:
+    cols = list(table.columns)
+    lines = ["| " + " | ".join(str(c) for c in cols) + " |", "|" + "---|" * len(cols)]
+    for _, row in table.iterrows():
+        cells = []
+        for c in cols:
+            v = row[c]
+            if isinstance(v, float | np.floating):
+                cells.append("—" if np.isnan(v) else f"{v:.4g}")
+            else:
+                cells.append(str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path]:
+    """Write ``summary.md``, ``optimum.csv``, ``comparison.csv`` and map figures.
+
+    Parameters
+    ----------
+    results : StudyResults
+        A finished study.
+    out_dir : str or Path
+        Folder for the files (created if missing).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    spec = results.spec
+    optimum = results.optimum
+    written = [out / "optimum.csv"]
+    optimum.to_csv(written[0], index=False)
+    first = str(optimum["configuration"].iloc[0])
+    axis = spec.axes[0]
+    search = spec.margin.search
+    lines = [
+        f"# Optimization study {spec.name!r}",
+        "",
+        spec.description or "",
+        "",
+        f"{optimum['configuration'].nunique()} configurations × {len(spec.axes)} axes × "
+        f"{len(spec.structures)} structures; margin search: {search}"
+        + ("" if search == "certified" else " (grid-limited: NOT certified between frequencies)")
+        + f"; normalization {spec.cost.normalization!r}, weights w = {list(spec.cost.weights)}. "
+        "An optimum is taken over the parameter sets that are verified complementary stable "
+        "(nominally stable, certified search closed, certified lower bound of the margin ≥ 1) "
+        "and whose weighted costs are defined.",
+        "",
+        "## Optimum per configuration, axis and structure",
+        "",
+    ]
+    keep = [
+        c
+        for c in (
+            "configuration", "axis", "structure", "level", "global_cost", "C_beta", "C_T",
+            "C_I", "margin", "margin_lower", "n_stable", "n_ranked", "n_evaluated",
+        )
+        if c in optimum.columns
+    ]  # fmt: skip
+    lines += _markdown(optimum[keep])
+    if len(spec.structures) > 1:
+        comparison = controller_comparison(results, first, axis, spec.cost.weights)
+        written.append(out / "comparison.csv")
+        comparison.to_csv(written[-1])
+        shown = comparison.reset_index()
+        cols = [c for c in ("structure", "global_cost", "seed_global", "C_beta", "seed_C_beta",
+                            "C_T", "seed_C_T", "C_I", "seed_C_I", "margin", "n_ranked")
+                if c in shown.columns]  # fmt: skip
+        lines += [
+            "",
+            f"## Controller comparison at {first!r}, axis {axis} (Table 2.1 analogue)",
+            "",
+            "Best global cost per structure, normalized across structures (eqs. 2.30–2.31), "
+            "next to the seed's printed Table 2.1 (`seed_*`; its model parameters differ, so "
+            "the comparison is in kind and order, not digit for digit). A structure with no "
+            "ranked set shows —.",
+            "",
+            *_markdown(shown[cols]),
+        ]
+    figures: list[Path] = []
+    for s in spec.structures:
+        if len(s.grids) == 2:
+            figures += map_figures(results, out, configuration=first, structure=s.name, axis=axis)
+    written += figures
+    lines += ["", "## Figures", "", *(f"- `{f.name}`" for f in figures)]
+    summary = out / "summary.md"
+    summary.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return [*written, summary]

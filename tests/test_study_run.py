@@ -1,0 +1,490 @@
+"""Running a small study: results, resume after SIGKILL, refusal of another study's store, Dask.
+
+The study: the Fig. 2.13 and stiff poses, the z axis, the admittance on a 6 × 6 grid, one
+refinement level, 60 frequencies, chunks of 6 sets (24 units, a few seconds on two cores).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+from compliant.cli import main
+from compliant.controllers import Admittance
+from compliant.errors import ScheduleError, StudyIncompleteError, StudyStoreError
+from compliant.robust import robust_stability_margin
+from compliant.study import (
+    DaskExecutor,
+    GainSchedule,
+    LocalExecutor,
+    ResultsStore,
+    StudyResults,
+    StudySpec,
+    controller_comparison,
+    fit_gain_schedule,
+    run_study,
+    verify_gain_schedule,
+)
+from compliant.twoport import TwoPort
+from compliant.twoport.indices import global_cost
+
+TINY = """\
+# A tiny study for the tests.
+[study]
+name = "tiny"
+axes = ["z"]
+
+[robot]
+model = "kuka_lwr4"
+
+[configurations]
+poses = ["fig_2_13", "stiff"]
+
+[[structures]]
+type = "admittance"
+gain = {min = 1e-3, max = 0.3, points = 6}
+time_constant = {min = 0.005, max = 0.2, points = 6}
+
+[[structures]]
+type = "lead_lag"
+gain = {min = 1e-3, max = 0.03, points = 2}
+zero = {min = 1, max = 10, points = 2}
+pole = {min = 1, max = 10, points = 2}
+
+[refinement]
+levels = 1
+zoom = 4.0
+
+[cost]
+normalization = "across"
+frequency = {min = 1e-2, max = 1e2, points = 60}
+
+[execution]
+chunk_size = 6
+"""
+#: Per configuration and level: 6 admittance units and 2 lead/lag units.
+N_UNITS = 2 * 2 * (6 + 2)
+
+
+@pytest.fixture(scope="module")
+def spec_path(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("spec") / "tiny.toml"
+    path.write_text(TINY, encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference(spec_path, tmp_path_factory):
+    """An uninterrupted run on this machine's default executor."""
+    out = tmp_path_factory.mktemp("reference") / "store"
+    stream = io.StringIO()
+    run = run_study(StudySpec.from_toml(spec_path), out, progress=stream)
+    return run, stream.getvalue()
+
+
+def assert_same_results(a: StudyResults, b: StudyResults) -> None:
+    assert a.datasets.keys() == b.datasets.keys()
+    for name in a.datasets:
+        assert len(a.datasets[name]) == len(b.datasets[name])
+        for da, db in zip(a.datasets[name], b.datasets[name], strict=True):
+            xr.testing.assert_identical(da, db)
+    pd.testing.assert_frame_equal(a.optimum, b.optimum)
+
+
+# -- the results ----------------------------------------------------------------------------
+
+
+def test_a_run_evaluates_every_unit_and_reports_progress(reference):
+    run, text = reference
+    assert (run.units, run.reused, run.computed) == (N_UNITS, 0, N_UNITS)
+    assert "level 0: 16 units, 0 reused from the store" in text
+    assert re.search(r"level 1: 16/16 units, [0-9.]+ units/s, elapsed \S+, ETA \S+", text)
+    assert run.unit_seconds.shape == (N_UNITS,) and np.all(run.unit_seconds > 0)
+    assert run.unit_sizes.sum() == 2 * 2 * (36 + 8)
+    assert set(run.stage_seconds) == {"configurations", "level 0", "level 1", "assembly"}
+
+
+def test_the_datasets_are_labelled(reference, spec_path):
+    run, _ = reference
+    spec = run.results.spec
+    ds = run.results.dataset("admittance")
+    assert ds.sizes == {"configuration": 2, "axis": 1, "gain": 6, "time_constant": 6, "joint": 7}
+    assert list(ds.configuration.values) == ["fig_2_13", "stiff"]
+    np.testing.assert_array_equal(ds.gain, spec.structures[0].grids["gain"].values())
+    assert ds.gain.attrs["units"] == "m/(N·s)" and ds.time_constant.attrs["units"] == "s"
+    for name in ("nominal_stable", "certified", "complementary_stable"):
+        assert ds[name].dtype == np.int8
+        assert set(np.unique(ds[name].values)) <= {0, 1}
+        assert ds[name].attrs["flag_meanings"] == "false true"
+    assert ds.attrs["spec_toml"] == spec_path.read_text(encoding="utf-8")
+    assert ds.attrs["spec_digest"] == spec.digest
+    robot = spec.robot.build()
+    q = ds.joint_angles.sel(configuration="stiff").values
+    assert float(ds.compliance.sel(configuration="stiff", axis="z")) == pytest.approx(
+        robot.cartesian_compliance(q)[2, 2]
+    )
+    fine = run.results.dataset("admittance", level=1)
+    assert fine.sizes["gain_index"] == 6 and fine.gain.dims == (
+        "configuration",
+        "axis",
+        "gain_index",
+    )
+
+
+def test_admissible_sets_are_the_certified_complementary_stable_ones(reference):
+    for level, ds in enumerate(reference[0].results.datasets["admittance"]):
+        verified = (
+            (ds.nominal_stable == 1) & (ds.certified == 1) & (ds.margin_lower >= 1.0)
+        ).values
+        np.testing.assert_array_equal(ds.complementary_stable.values == 1, verified)
+        assert np.all(np.isnan(ds.global_cost.values[~verified]))
+        assert np.all(np.isfinite(ds.global_cost.values[verified]))
+        assert verified.any() and (level > 0 or not verified.all())
+
+
+def _flat(ds, c, name):
+    return ds[name].values[c, 0].ravel()
+
+
+def _grid_values(ds, c, names):
+    """The parameter sets of one configuration of a level, flattened in C order."""
+    level = int(ds.attrs["level"])
+    axes = [ds[k].values if level == 0 else ds[k].values[c, 0] for k in names]
+    return [m.ravel() for m in np.meshgrid(*axes, indexing="ij")]
+
+
+def test_the_optimum_is_the_least_global_cost_over_admissible_sets(reference):
+    run, _ = reference
+    spec = run.results.spec
+    robot = spec.robot.build()
+    for c, config in enumerate(run.results.dataset("admittance").configuration.values):
+        # eqs. 2.26 and 2.30–2.31 over both structures and both levels, by the indices module
+        blocks = [
+            (s.name, level, ds)
+            for s in spec.structures
+            for level, ds in enumerate(run.results.datasets[s.name])
+        ]
+        costs = {k: [_flat(ds, c, k) for *_, ds in blocks] for k in ("C_beta", "C_T", "C_I")}
+        valid = [_flat(ds, c, "complementary_stable") == 1 for *_, ds in blocks]
+        totals = global_cost(costs["C_beta"], costs["C_T"], costs["C_I"], spec.cost.weights, valid)
+        for s in spec.structures:
+            mine = [
+                (level, ds, t)
+                for (n, level, ds), t in zip(blocks, totals, strict=True)
+                if n == s.name
+            ]
+            best = min(
+                ((t[i], level, ds, i) for level, ds, t in mine for i in [int(np.nanargmin(t))]),
+                key=lambda x: x[0],
+            )
+            total, level, ds, i = best
+            row = run.results.optimum.query(
+                f"configuration == '{config}' and structure == '{s.name}'"
+            ).iloc[0]
+            assert row.global_cost == pytest.approx(total, rel=1e-12)
+            assert row.level == level
+            values = _grid_values(ds, c, list(s.grids))
+            assert [row[k] for k in s.grids] == [v[i] for v in values]
+            assert row.margin_lower >= 1.0
+            assert row.n_ranked == sum(
+                int(v.sum()) for (n, *_), v in zip(blocks, valid, strict=True) if n == s.name
+            )
+        # The admittance optimum is complementary stable by an independent margin call.
+        row = run.results.optimum.query(
+            f"configuration == '{config}' and structure == 'admittance'"
+        ).iloc[0]
+        q = run.results.dataset("admittance").joint_angles.values[c]
+        regulator = Admittance(gain=row.gain, time_constant=row.time_constant)
+        m = robust_stability_margin(
+            TwoPort.from_robot(robot, q, regulator_o=regulator),
+            spec.operator,
+            spec.environment,
+            omega=spec.margin_omega,
+            axis="z",
+        )
+        assert m.complementary_stable and m.certified and m.lower >= 1.0
+        assert m.margin == pytest.approx(row.margin, rel=1e-5)
+
+
+def test_the_refined_grid_is_centred_on_the_level_0_optimum(reference):
+    run, _ = reference
+    spec = run.results.spec
+    coarse = {s.name: run.results.datasets[s.name][0] for s in spec.structures}
+    for c in range(2):
+        # Level 1 is planned from level 0 alone, normalized across the structures.
+        names = list(coarse)
+        totals = global_cost(
+            *([_flat(coarse[n], c, k) for n in names] for k in ("C_beta", "C_T", "C_I")),
+            spec.cost.weights,
+            [_flat(coarse[n], c, "complementary_stable") == 1 for n in names],
+        )
+        for name, total in zip(names, totals, strict=True):
+            s = spec.structure(name)
+            i = int(np.nanargmin(total))
+            centre = [v[i] for v in _grid_values(coarse[name], c, list(s.grids))]
+            fine = run.results.datasets[name][1]
+            for k, value in zip(s.grids, centre, strict=True):
+                np.testing.assert_array_equal(
+                    fine[k].values[c, 0], s.grids[k].zoomed(float(value), 4.0)
+                )
+
+
+def test_saved_results_load_identically(reference):
+    run, _ = reference
+    assert_same_results(StudyResults.load(run.store), run.results)
+
+
+# -- resuming -------------------------------------------------------------------------------
+
+
+def test_a_rerun_reuses_every_unit(reference, spec_path):
+    run, _ = reference
+    stream = io.StringIO()
+    again = run_study(
+        StudySpec.from_toml(spec_path), run.store, executor=LocalExecutor(1), progress=stream
+    )
+    assert (again.reused, again.computed) == (N_UNITS, 0)
+    assert "level 0: 16 units, 16 reused from the store" in stream.getvalue()
+    assert_same_results(again.results, run.results)
+
+
+def test_lost_units_are_recomputed_identically(reference, spec_path, tmp_path):
+    run, _ = reference
+    store = tmp_path / "copy"
+    shutil.copytree(run.store, store)
+    lost = sorted((store / "units").glob("*.npz"))[::7]
+    for p in lost:
+        p.unlink()
+    again = run_study(
+        StudySpec.from_toml(spec_path), store, executor=LocalExecutor(1), progress=None
+    )
+    assert (again.reused, again.computed) == (N_UNITS - len(lost), len(lost))
+    assert_same_results(again.results, run.results)
+
+
+def test_a_killed_run_resumes_and_ends_with_identical_results(reference, spec_path, tmp_path):
+    run, _ = reference
+    out = tmp_path / "killed"
+    command = [
+        sys.executable,
+        "-m",
+        "compliant.cli",
+        "study",
+        "run",
+        str(spec_path),
+        "--out",
+        str(out),
+    ]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    log = open(tmp_path / "first.log", "wb")
+    first = subprocess.Popen(
+        command, env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=log
+    )
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline and first.poll() is None:
+            if len(list((out / "units").glob("*.npz"))) >= 2:
+                break
+            time.sleep(0.02)
+        assert first.poll() is None, "the run ended before it could be killed"
+        os.killpg(first.pid, signal.SIGKILL)  # the run and its worker processes
+    finally:
+        first.wait(timeout=30)
+        log.close()
+    finished = len(list((out / "units").glob("*.npz")))
+    assert 2 <= finished < N_UNITS
+    assert not (out / "results" / "optimum.csv").exists()
+    second = subprocess.run(command, env=env, capture_output=True, text=True, timeout=120)
+    assert second.returncode == 0, second.stderr
+    reused = sum(int(n) for n in re.findall(r"units, (\d+) reused from the store", second.stderr))
+    assert reused >= finished
+    assert re.search(rf"done: {N_UNITS} units, {reused} reused", second.stderr)
+    assert not list((out / "units").glob(".*.tmp"))
+    assert_same_results(StudyResults.load(out), run.results)
+
+
+# -- refusals -------------------------------------------------------------------------------
+
+
+def test_a_store_written_by_another_spec_is_refused(reference, tmp_path):
+    run, _ = reference
+    before = sorted(p.name for p in (run.store / "units").iterdir())
+    other = StudySpec.from_text(TINY.replace("chunk_size = 6", "chunk_size = 4"))
+    with pytest.raises(StudyStoreError, match="different study specification"):
+        run_study(other, run.store, progress=None)
+    assert sorted(p.name for p in (run.store / "units").iterdir()) == before
+
+
+def test_a_directory_with_other_files_is_refused(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(StudyStoreError, match="not a study results store"):
+        run_study(StudySpec.from_text(TINY), tmp_path, progress=None)
+
+
+def test_a_store_in_use_is_refused(reference, spec_path):
+    run, _ = reference
+    with ResultsStore.lock(run.store), pytest.raises(StudyStoreError, match="another run is using"):
+        run_study(StudySpec.from_toml(spec_path), run.store, progress=None)
+
+
+def test_results_of_an_unfinished_run_are_refused(reference, tmp_path):
+    run, _ = reference
+    store = tmp_path / "partial"
+    shutil.copytree(run.store, store)
+    shutil.rmtree(store / "results")
+    with pytest.raises(StudyIncompleteError, match=f"{N_UNITS} finished units but no results"):
+        StudyResults.load(store)
+
+
+# -- Dask -----------------------------------------------------------------------------------
+
+
+def test_a_dask_local_cluster_gives_identical_results(reference, spec_path, tmp_path):
+    run, _ = reference
+    executor = DaskExecutor(workers=2)
+    dask_run = run_study(
+        StudySpec.from_toml(spec_path), tmp_path / "dask", executor=executor, progress=None
+    )
+    assert dask_run.executor == "Dask LocalCluster, 2 workers"
+    assert dask_run.computed == N_UNITS
+    assert_same_results(dask_run.results, run.results)
+
+
+# -- command line ---------------------------------------------------------------------------
+
+
+def test_show_prints_the_optimum_table(reference, capsys):
+    run, _ = reference
+    assert main(["study", "show", str(run.store)]) == 0
+    out = capsys.readouterr().out
+    assert "study 'tiny'" in out and "complementary-stable" in out
+    for config in ("fig_2_13", "stiff"):
+        row = run.results.optimum.query(f"configuration == '{config}'").iloc[0]
+        line = next(s for s in out.splitlines() if s.strip().startswith(config))
+        assert f"{row.gain:.4g}" in line and f"{row.global_cost:.4g}" in line
+
+
+def test_the_command_line_reports_input_errors_in_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace("points = 6}", 'points = "6"}', 1), encoding="utf-8")
+    assert main(["study", "run", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:14: structures[0].gain.points: must be an integer, got string" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+    assert main(["study", "show", str(tmp_path)]) == 2
+    assert "not a study results store" in capsys.readouterr().err
+
+
+# -- Table 2.1 and the gain schedule --------------------------------------------------------
+
+
+def test_the_controller_comparison_ranks_the_structures(reference):
+    run, _ = reference
+    table = controller_comparison(run.results, "stiff", "z")
+    assert list(table.index) == sorted(table.index, key=lambda n: table.loc[n, "global_cost"])
+    assert set(table.index) == {"admittance", "lead_lag"}
+    optimum = run.results.optimum.query("configuration == 'stiff'").set_index("structure")
+    for name in table.index:  # the study is normalized across with w = [1, 1, 1] too
+        assert table.loc[name, "global_cost"] == pytest.approx(optimum.loc[name, "global_cost"])
+        assert table.loc[name, "C_I"] == optimum.loc[name, "C_I"]
+    assert table.loc["admittance", "seed_global"] == 0.1606
+    only_itae = controller_comparison(run.results, "stiff", "z", weights=(0, 0, 1))
+    assert np.all(only_itae.C_I_norm == only_itae.global_cost)
+
+
+def test_the_gain_schedule_is_fitted_saved_and_verified(reference, tmp_path):
+    run, _ = reference
+    schedule = fit_gain_schedule(run.results, axis="z")
+    rows = run.results.optimum.query("structure == 'admittance'")
+    assert schedule.r_squared == pytest.approx(1.0)  # two configurations: a line through both
+    assert schedule.compliance_range == (rows.compliance.min(), rows.compliance.max())
+    configs = run.results.spec.configurations.resolve(run.results.spec.robot.build())
+    for name, q in configs:
+        row = rows.query(f"configuration == '{name}'").iloc[0]
+        reg = schedule.regulator_at(q)
+        assert float(reg.gain) == pytest.approx(row.gain, rel=1e-9)
+    loaded = GainSchedule.load(schedule.save(tmp_path / "schedule.json"))
+    assert loaded == schedule
+    both = fit_gain_schedule(run.results, axis="z", schedule_time_constant=True)
+    for name, q in configs:
+        row = rows.query(f"configuration == '{name}'").iloc[0]
+        assert float(both.regulator_at(q).time_constant) == pytest.approx(row.time_constant)
+    assert GainSchedule.load(both.save(tmp_path / "both.json")) == both
+    with pytest.raises(ScheduleError, match="outside the schedule's range of validity"):
+        schedule.regulator_at(np.zeros(7))  # stretched upwards: no compliance along z
+    check = verify_gain_schedule(schedule, run.results.spec, configs)
+    assert check.names == ("fig_2_13", "fig_2_13|stiff", "stiff")
+    assert check.stable[0] and check.stable[2]  # the optima themselves are verified
+
+
+def test_a_schedule_that_is_too_high_is_backed_off(reference):
+    run, _ = reference
+    spec = run.results.spec
+    configs = spec.configurations.resolve(spec.robot.build())
+    fitted = fit_gain_schedule(run.results, axis="z")
+    high = dataclasses.replace(fitted, slope=0.0, intercept=0.2, time_constant=0.005)
+    check = verify_gain_schedule(high, spec, configs, between=False)
+    assert not check.stable.any() and 0 < check.backoff < 1
+    assert check.backoff == check.required.min()
+    again = verify_gain_schedule(check.verified, spec, configs, between=False)
+    assert again.stable.all() and again.backoff == 1.0
+
+
+def test_a_malformed_schedule_file_is_refused(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": 1, "structure": "admittance"}')
+    with pytest.raises(ScheduleError, match="not a readable gain schedule"):
+        GainSchedule.load(bad)
+
+
+def test_figures_are_drawn(reference, tmp_path):
+    from compliant.study.figures import compliance_figure, map_figures
+
+    run, _ = reference
+    maps = map_figures(run.results, tmp_path, configuration="stiff")
+    assert [p.name for p in maps] == [
+        f"admittance_stiff_z_{k}.png" for k in ("margin", "C_beta", "C_T", "C_I", "global_cost")
+    ]
+    schedule = fit_gain_schedule(run.results)
+    path = compliance_figure(run.results, tmp_path, schedule=schedule)
+    assert all(p.stat().st_size > 10_000 for p in [*maps, path])
+    with pytest.raises(ValueError, match="two parameters"):
+        map_figures(run.results, tmp_path, configuration="stiff", structure="lead_lag")
+
+
+def test_the_summary_states_the_optimum_and_embeds_its_figures(reference, tmp_path):
+    import pandas as pd
+
+    from compliant.report import write_report
+    from compliant.study.summary import write_study_summary
+
+    run, _ = reference
+    written = write_study_summary(run.results, tmp_path / "study" / "summary")
+    names = {p.name for p in written}
+    assert {"summary.md", "optimum.csv"} <= names
+    table = pd.read_csv(tmp_path / "study" / "summary" / "optimum.csv")
+    pd.testing.assert_frame_equal(
+        table[["configuration", "structure"]],
+        run.results.optimum[["configuration", "structure"]].reset_index(drop=True),
+    )
+    text = (tmp_path / "study" / "summary" / "summary.md").read_text(encoding="utf-8")
+    best = run.results.optimum.iloc[0]
+    assert f"{best['global_cost']:.4g}" in text
+    for png in (p for p in written if p.suffix == ".png"):
+        assert f"- `{png.name}`" in text
+    page = write_report(tmp_path).read_text(encoding="utf-8")
+    assert page.count("<img") == sum(p.suffix == ".png" for p in written)

@@ -141,6 +141,131 @@ class RobustStabilityMargin:
             scope = "certified search not closed everywhere"
         return f"RobustStabilityMargin({self.method}, {what}, {scope})"
 
+    def summary(self, index: tuple[int, ...] = ()) -> str:
+        """A report of one margin in the manner of MATLAB's ``robstab``.
+
+        Parameters
+        ----------
+        index : tuple of int
+            Which two-port of a batch (``()`` for a single one).
+
+        Returns
+        -------
+        str
+            The verdict, the margin with its bounds, the critical frequency and the
+            destabilizing values, what limited the margin, and the band the verdict holds on.
+        """
+        pick = lambda x: np.asarray(x)[index]  # noqa: E731
+        margin, lower, upper = (
+            float(pick(self.margin)),
+            float(pick(self.lower)),
+            float(pick(self.upper)),
+        )
+        stable = bool(pick(self.nominal_stable))
+        capped = str(pick(self.capped_by))
+        certified = bool(pick(self.certified))
+        w = float(pick(self.critical_frequency))
+        lines = []
+        if not stable:
+            lines.append("The nominal loop is unstable: there is no robust-stability margin.")
+        elif lower >= 1.0:
+            lines.append("The loop is robustly stable for the modelled uncertainty.")
+        elif upper < 1.0:
+            lines.append("The loop is NOT robustly stable for the modelled uncertainty.")
+        else:
+            lines.append("Robust stability is undecided: the bounds bracket 1.")
+        if stable:
+            lines.append(
+                f"-- It tolerates up to {100 * lower:.4g}% of the modelled uncertainty "
+                f"(margin {margin:.6g}, bounds [{lower:.6g}, {upper:.6g}])."
+            )
+            if capped == "":
+                values = ", ".join(
+                    f"{k} = {float(pick(v)):.4g}" for k, v in self.destabilizing.items()
+                )
+                lines.append(
+                    f"-- A destabilizing pair amounting to {100 * upper:.4g}% of the modelled "
+                    f"uncertainty puts a closed-loop pole at ±j{w:.6g} rad/s: {values}."
+                )
+            else:
+                what = {
+                    "mass": "a mass of the scaled boxes reaches zero (the loop's degree changes)",
+                    "zero frequency": "a real closed-loop pole crosses s = 0",
+                    "infinite frequency": "closed-loop roots escape through s = ∞",
+                }.get(capped, capped)
+                lines.append(f"-- The margin is limited because {what}.")
+        lo, hi = self.band
+        if self.grid_limited:
+            lines.append(
+                f"-- Grid-limited: decided on {np.size(self.omega)} frequencies in "
+                f"[{lo:.3g}, {hi:.3g}] rad/s only; a critical frequency between them can be missed."
+            )
+        elif certified:
+            lines.append(f"-- Certified over every frequency of [{lo:.3g}, {hi:.3g}] rad/s.")
+        else:
+            lines.append("-- The certified search did not close: the lower bound is the grid's.")
+        lines += [f"-- Note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+    def to_xarray(
+        self,
+        dims: tuple[str, ...] | None = None,
+        coords: dict[str, ArrayLike] | None = None,
+    ) -> object:
+        """The result as a labelled :class:`xarray.Dataset`.
+
+        Parameters
+        ----------
+        dims : tuple of str, optional
+            Names of the batch axes (e.g. the regulator parameters ``("gain",
+            "time_constant")``); ``batch_0``, ``batch_1``, … by default.
+        coords : dict of str to array_like, optional
+            Coordinate values of those axes.
+
+        Returns
+        -------
+        xarray.Dataset
+            Variables margin, lower, upper, critical_frequency (rad/s), nominal_stable,
+            certified, complementary_stable, capped_by, the destabilizing values (SI units in
+            their attributes) and per_frequency over the dimension ``omega`` (rad/s).
+        """
+        import xarray as xr
+
+        shape = np.shape(self.margin)
+        dims = tuple(dims) if dims is not None else tuple(f"batch_{i}" for i in range(len(shape)))
+        if len(dims) != len(shape):
+            raise ShapeError(f"dims {dims} do not match the batch shape {shape}")
+        units = {"m": "kg", "c": "N·s/m", "k": "N/m"}
+        data = {
+            "margin": (dims, np.asarray(self.margin, dtype=float), {"units": "1"}),
+            "lower": (dims, np.asarray(self.lower, dtype=float), {"units": "1"}),
+            "upper": (dims, np.asarray(self.upper, dtype=float), {"units": "1"}),
+            "critical_frequency": (
+                dims,
+                np.asarray(self.critical_frequency, dtype=float),
+                {"units": "rad/s"},
+            ),
+            "nominal_stable": (dims, np.broadcast_to(self.nominal_stable, shape)),
+            "certified": (dims, np.broadcast_to(self.certified, shape)),
+            "complementary_stable": (dims, np.broadcast_to(self.complementary_stable, shape)),
+            "capped_by": (dims, np.broadcast_to(np.asarray(self.capped_by, dtype=str), shape)),
+            "per_frequency": ((*dims, "omega"), np.asarray(self.per_frequency, dtype=float)),
+        }
+        for name, value in self.destabilizing.items():
+            data[name] = (dims, np.broadcast_to(value, shape), {"units": units[name[0]]})
+        coords = {**(coords or {}), "omega": ("omega", np.asarray(self.omega), {"units": "rad/s"})}
+        return xr.Dataset(
+            data,
+            coords=coords,
+            attrs={
+                "method": self.method,
+                "grid_limited": int(self.grid_limited),
+                "band": list(self.band),
+                "nominal_stability_method": self.nominal_stability_method,
+                "notes": "; ".join(self.notes),
+            },
+        )
+
     @property
     def complementary_stable(self) -> bool | NDArray:
         """Margin ≥ 1 with a stable nominal loop (eq. 2.11)."""

@@ -1,0 +1,55 @@
+"""The margin result as a report and as labelled data."""
+
+import numpy as np
+import pytest
+
+from compliant.controllers import Admittance
+from compliant.errors import ShapeError
+from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
+from compliant.robust import robust_stability_margin
+from compliant.twoport import TwoPort
+from compliant.uncertainty import UncertainImpedance
+
+GAINS = np.array([0.005, 0.05])
+TAUS = np.array([0.005, 0.05, 0.2])
+
+
+@pytest.fixture(scope="module")
+def result():
+    grid = Admittance(gain=GAINS[:, None], time_constant=TAUS[None, :])
+    tp = TwoPort.from_robot(kuka_lwr4(), KUKA_LWR4_POSES["fig_2_13"], regulator_o=grid)
+    return robust_stability_margin(
+        tp, UncertainImpedance.human(), UncertainImpedance.stiff_environment(), axis="z"
+    )
+
+
+def test_summary_states_the_verdict_bounds_and_what_limited_the_margin(result):
+    unstable = np.argwhere(result.nominal_stable & (result.upper < 1.0))
+    capped = np.argwhere(result.capped_by == "mass")
+    assert unstable.size and capped.size
+    text = result.summary(tuple(unstable[0]))
+    i = tuple(unstable[0])
+    assert text.startswith("The loop is NOT robustly stable")
+    assert f"{100 * result.lower[i]:.4g}%" in text
+    assert f"±j{result.critical_frequency[i]:.6g} rad/s" in text
+    assert f"k_e = {result.destabilizing['k_e'][i]:.4g}" in text
+    assert "Certified over every frequency" in text
+    text = result.summary(tuple(capped[0]))
+    assert "a mass of the scaled boxes reaches zero" in text
+    if result.lower[tuple(capped[0])] >= 1:
+        assert text.startswith("The loop is robustly stable")
+
+
+def test_to_xarray_labels_the_batch_and_the_frequencies(result):
+    ds = result.to_xarray(
+        dims=("gain", "time_constant"), coords={"gain": GAINS, "time_constant": TAUS}
+    )
+    assert ds.margin.dims == ("gain", "time_constant")
+    np.testing.assert_array_equal(ds.margin.values, result.margin)
+    np.testing.assert_array_equal(ds.complementary_stable.values, result.complementary_stable)
+    assert ds.per_frequency.dims == ("gain", "time_constant", "omega")
+    assert ds.omega.attrs["units"] == "rad/s" and ds.k_e.attrs["units"] == "N/m"
+    j = int(np.argmin(result.margin[1]))
+    assert float(ds.margin.sel(gain=0.05, time_constant=TAUS[j])) == result.margin[1, j]
+    with pytest.raises(ShapeError, match="batch shape"):
+        result.to_xarray(dims=("gain",))

@@ -39,6 +39,7 @@ nav:
       - The bilateral two-port: twoport.md
       - Complementary stability: robust.md
       - Optimization studies: study.md
+      - Time-domain simulation: simulate.md
   - API reference:
       - Overview: api/index.md
       - Impedance design: api/design.md
@@ -47,5 +48,6 @@ nav:
       - Two-port and indices: api/twoport.md
       - Robust stability: api/robust.md
       - Optimization studies: api/study.md
+      - Simulation: api/simulate.md
       - Plots and reports: api/plots.md
       - Errors: api/errors.md

@@ -41,3 +41,10 @@ def test_report_writes_the_page_of_a_study_summary_one_level_down(tmp_path, caps
     page = (tmp_path / "report.html").read_text(encoding="utf-8")
     assert capsys.readouterr().out.strip() == str(tmp_path / "report.html")
     assert 'id="study-summary"' in page and 'class="pass"' in page
+
+
+def test_simulate_impact_prints_the_classified_outcome(capsys):
+    assert main(["simulate", "impact", "--gain", "0.0115", "--surface", "rubber"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("β_o/c_v = 0.0115 on rubber: ")
+    assert any(word in out for word in ("settled", "sustained oscillation", "divergent"))

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from compliant.errors import CompliantError
+from compliant.errors import CompliantError, ParameterError
 
 
 def _reproduce_kazerooni(out: Path) -> list[Path]:
@@ -55,6 +55,18 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"compliant {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    sim = sub.add_parser("simulate", help="time-domain interaction simulations")
+    sub_sim = sim.add_subparsers(dest="scenario", required=True)
+    every = sub_sim.add_parser(
+        "report", help="run every scenario; figures and summary.md into OUT/simulation/"
+    )
+    every.add_argument("--out", type=Path, default=Path("out"), help="default: out")
+    impact = sub_sim.add_parser("impact", help="one KUKA impact test of Fig. 2.15")
+    impact.add_argument("--gain", type=float, default=0.017, help="β_o/c_v (m/(N·s))")
+    impact.add_argument(
+        "--surface", default="rubber", help="spring, rubber or aluminium; default: rubber"
+    )
+    impact.add_argument("--duration", type=float, default=3.0, help="simulated time (s)")
     report = sub.add_parser(
         "report", help="write one self-contained HTML report of the results in a directory"
     )
@@ -133,6 +145,28 @@ def _study_show(out: Path) -> None:
         print(table.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
 
 
+def _simulate(args: argparse.Namespace) -> None:
+    if args.scenario == "report":
+        from compliant.simulate import write_simulation_report
+
+        print(write_simulation_report(args.out / "simulation"))
+        return
+    from compliant.simulate import classify, impact_test
+    from compliant.simulate.impacts import SURFACES
+
+    if args.surface not in SURFACES:
+        raise ParameterError(
+            f"unknown surface {args.surface!r}; expected one of {sorted(SURFACES)}"
+        )
+    run = impact_test(args.gain, args.surface, duration=args.duration)
+    outcome = classify(run, args.gain, args.surface)
+    print(
+        f"β_o/c_v = {args.gain:g} on {args.surface}: {outcome.classification} "
+        f"(pressing: {outcome.contact_class}, after release: {outcome.release_class}; "
+        f"settling time {outcome.settling_time:.3g} s, F_e/F_o = {outcome.mean_ratio:.3g})"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
 
@@ -140,13 +174,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     another study) are printed as one line and give exit code 2.
     """
     args = _parser().parse_args(argv)
-    command = args.command if args.command != "study" else f"study {args.action}"
+    command = {"study": f"study {getattr(args, 'action', '')}",
+               "simulate": f"simulate {getattr(args, 'scenario', '')}"}.get(
+        args.command, args.command
+    )  # fmt: skip
     try:
         if args.command == "reproduce":
             written = REPRODUCTIONS[args.name](args.out)
             for path in written:
                 print(path)
             print(f"wrote {len(written)} files into {args.out / args.name}", file=sys.stderr)
+        elif args.command == "simulate":
+            _simulate(args)
         elif args.command == "report":
             from compliant.report import write_report
 

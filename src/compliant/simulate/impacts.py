@@ -1,0 +1,611 @@
+"""The impact tests and the stiction pull-off of seed 000, §2.6.2 (Figs. 2.15, 2.16).
+
+Set-up (stated choices; the seed gives the surfaces' stiffness, the gains and the forces):
+
+* the KUKA LWR 4+ model at the ``stiff`` pose, z-compliance 0.2 m/N (eq. 2.36 with K_θ = I),
+  tool down, the end-effector sensor at z = 0.20 m;
+* the operator: a firm grasp, m = 3.0 kg, c = 30 N·s/m, k = 10 N/m (inside the human box of
+  §2.5.2: a heavy, well-damped hand; the low stiffness keeps the measured force close to the
+  operator's own 20 N over the 1–3 cm the handle travels), pushing down with F* rising
+  smoothly to 20 N over 0.1 s from t = 0.05 s, held until 2.1 s, released over 0.1 s;
+* the surfaces, 10 mm below the tool, Kelvin–Voigt laws (push only): the spring
+  k = 5.12·10³ N/m, c = 10 N·s/m (a steel spring, lightly damped); the rubber stopper
+  k = 9.15·10⁴ N/m, c = 80 N·s/m (about 8 % damping with the tool's effective mass); the
+  aluminium tube k = 5·10⁶ N/m (19 times the box's 2.6·10⁵ N/m: the local stiffness of a
+  100 mm tube wall under a small tool), c = 50 N·s/m (lightly damped metal, the box's
+  lowest damping);
+* the admittance loop at 1 kHz with one sample of computation delay and 100 Hz sensor
+  filters, G_o = β_o/c_v /(m_v/c_v s + 1), m_v/c_v = 0.005 s, amplification 5, and the
+  lateral operator admittance 0.005 m/(N·s), 0.02 s.
+
+Each run has two phases, measured by :class:`PhaseMetrics` (the definitions of
+:mod:`compliant.simulate.metrics`): the *pressing* window [0.9, 2.05] s (after the impact
+transient, before the release) and the *free* window [2.4, 3.0] s (the tool lifted off, the
+hand still on the handle). In each, the residual amplitude r (half peak-to-peak) and the
+envelope growth rate σ of the contact force and of the operator force are compared with a
+scale (the mean contact force when pressing, the plateau's operator force when free):
+
+* **divergent** — a safety stop (a force above 2 kN, the tool 0.3 m from its start, a joint
+  out of its limits), or r above the scale itself (an oscillation larger than the force it
+  rides on: bounded only by torque saturation or contact loss), or σ > 0.5/s with r above
+  5 % of the scale;
+* **sustained oscillation** — otherwise, r above 5 % of the scale, or a contact loss;
+* **settled** — otherwise.
+
+A run takes the worse class of its two phases. The settling time is the time after the first
+contact from which the contact force stays within 5 % of 5 |F_o,z| (the amplified operator
+force) until the pressing window ends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+
+from compliant.controllers import Admittance
+from compliant.robots import KUKA_LWR4_POSES, ElasticJointRobot, kuka_lwr4
+from compliant.robust import RobustStabilityMargin, robust_stability_margin
+from compliant.simulate.bilateral import (
+    AdmittanceLoop,
+    BilateralRun,
+    Surface,
+    simulate_bilateral,
+)
+from compliant.simulate.contacts import ContactLaw, KelvinVoigt
+from compliant.simulate.elastic_joint import JointOptions
+from compliant.simulate.friction import Friction
+from compliant.simulate.metrics import envelope_growth_rate, residual_amplitude, settling_time
+from compliant.simulate.operator import Operator
+from compliant.simulate.signals import Profile
+from compliant.twoport import TwoPort
+from compliant.uncertainty import UncertainImpedance
+
+__all__ = [
+    "GAINS",
+    "SEED_STATEMENTS",
+    "SURFACES",
+    "ImpactOutcome",
+    "ImpactStudy",
+    "PhaseMetrics",
+    "PullOff",
+    "best_per_surface",
+    "classify",
+    "firm_operator",
+    "impact_study",
+    "impact_test",
+    "kuka_drive_friction",
+    "pull_off",
+]
+
+#: β_o/c_v of Fig. 2.15 (m/(N·s)).
+GAINS = (0.0115, 0.017, 0.033)
+#: m_v/c_v of all the tests (s).
+TIME_CONSTANT = 0.005
+#: The surfaces of Fig. 2.15: name → (law, the seed's description).
+SURFACES: dict[str, tuple[ContactLaw, str]] = {
+    "spring": (KelvinVoigt(stiffness=5.12e3, damping=10.0), "stiff spring, 5.12e3 N/m"),
+    "rubber": (KelvinVoigt(stiffness=9.15e4, damping=80.0), "rubber stopper, 9.15e4 N/m"),
+    "aluminium": (KelvinVoigt(stiffness=5e6, damping=50.0), "aluminium tube, >> 2.6e5 N/m"),
+}
+#: What §2.6.2 says of each run (gain, surface) → statement.
+SEED_STATEMENTS: dict[tuple[float, str], str] = {
+    (0.033, "spring"): "unstable: divergent force on the operator",
+    (0.033, "rubber"): "unstable (oscillations)",
+    (0.033, "aluminium"): "unstable, larger oscillations than rubber",
+    (0.017, "spring"): "fast and precise",
+    (0.017, "rubber"): "fast and precise",
+    (0.017, "aluminium"): "not perfectly stable",
+    (0.0115, "spring"): "stable, slower transition",
+    (0.0115, "rubber"): "stable, slower transition",
+    (0.0115, "aluminium"): "best on the hard surface",
+}
+#: Time the operator's release starts (s).
+RELEASE = 2.1
+#: Window of the pressing phase (s): after the impact transient, before the release.
+WINDOW = (0.9, 2.05)
+#: Window of the free motion after the release, the hand still on the handle (s).
+RELEASE_WINDOW = (2.4, 3.0)
+#: Gap between the tool and the surface at rest (m).
+GAP = 0.010
+#: Relative band of the settling time and residual-amplitude thresholds.
+TOLERANCE = 0.05
+#: Envelope growth rate above which a residual oscillation is called divergent (1/s).
+GROWTH = 0.5
+
+Classification = Literal["settled", "sustained oscillation", "divergent"]
+
+
+def firm_operator(force: float = 20.0, release: float = RELEASE) -> Operator:
+    """The operator of the impact tests: m = 3 kg, c = 30 N·s/m, k = 10 N/m, pushing down.
+
+    Parameters
+    ----------
+    force : float
+        Plateau of the operator's own downward force F* (N).
+    release : float
+        Time the release starts (s).
+    """
+    push = Profile(
+        times=[0.05, 0.15, release, release + 0.1],
+        values=[[0, 0, 0], [0, 0, -force], [0, 0, -force], [0, 0, 0]],
+        shape="smooth",
+    )
+    return Operator(mass=3.0, damping=30.0, stiffness=10.0, force=push)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PhaseMetrics:
+    """Metrics of one window of an impact run.
+
+    Attributes
+    ----------
+    window : tuple of float
+        (start, end) (s).
+    residual_environment : float
+        Half peak-to-peak of the contact force (N).
+    residual_operator : float
+        Half peak-to-peak of F_o,z (N).
+    growth_environment, growth_operator : float
+        Envelope growth rates of the contact force and of F_o,z (1/s), NaN without
+        oscillation peaks.
+    mean_environment, mean_operator : float
+        Window means of the contact force and of −F_o,z (N).
+    contact_losses : int
+        Releases of the surface contact within the window.
+    """
+
+    window: tuple[float, float]
+    residual_environment: float
+    residual_operator: float
+    growth_environment: float
+    growth_operator: float
+    mean_environment: float
+    mean_operator: float
+    contact_losses: int
+
+    @classmethod
+    def of(cls, run: BilateralRun, window: tuple[float, float]) -> PhaseMetrics:
+        """Measure ``run`` on ``window`` (:mod:`compliant.simulate.metrics`).
+
+        Parameters
+        ----------
+        run : BilateralRun
+        window : tuple of float
+            (start, end) (s).
+        """
+        d = run.data
+        t = d.time.values
+        contact, operator = d.contact_force.values, -d.operator_force.values[:, 2]
+        inside = (t >= window[0]) & (t <= window[1])
+        return cls(
+            window=window,
+            residual_environment=residual_amplitude(t, contact, window),
+            residual_operator=residual_amplitude(t, operator, window),
+            growth_environment=envelope_growth_rate(t, contact, window),
+            growth_operator=envelope_growth_rate(t, operator, window),
+            mean_environment=float(contact[inside].mean()),
+            mean_operator=float(operator[inside].mean()),
+            contact_losses=sum(
+                (not ev.onset) and window[0] <= ev.time <= window[1] for ev in run.events
+            ),
+        )
+
+    def label(self, scale: float, pressing: bool) -> Classification:
+        """Class of this window, oscillations measured against ``scale`` (N).
+
+        Divergent: an envelope growing faster than :data:`GROWTH` with a residual above
+        :data:`TOLERANCE` × scale, or a residual above the scale itself (an oscillation
+        larger than the force it rides on, bounded only by torque saturation or contact
+        loss). Sustained oscillation: a residual above :data:`TOLERANCE` × scale, or (when
+        ``pressing``) a contact loss. Settled otherwise. When not ``pressing`` only the
+        operator force counts (the surface may still be unloading).
+
+        Parameters
+        ----------
+        scale : float
+            Force the residuals are compared with (N), > 0.
+        pressing : bool
+            Whether the tool should stay on the surface in this window.
+        """
+        pairs = ((self.growth_operator, self.residual_operator),)
+        if pressing:
+            pairs += ((self.growth_environment, self.residual_environment),)
+        if any(r > scale for _, r in pairs) or any(
+            np.isfinite(g) and g > GROWTH and r > TOLERANCE * scale for g, r in pairs
+        ):
+            return "divergent"
+        if any(r > TOLERANCE * scale for _, r in pairs) or (pressing and self.contact_losses):
+            return "sustained oscillation"
+        return "settled"
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImpactOutcome:
+    """One impact run, its metrics and its class.
+
+    Attributes
+    ----------
+    gain : float
+        β_o/c_v (m/(N·s)).
+    surface : str
+        Key of :data:`SURFACES`.
+    run : BilateralRun
+    classification : {"settled", "sustained oscillation", "divergent"}
+        The worse of the two phases (a safety stop is divergent).
+    contact_phase, release_phase : PhaseMetrics or None
+        Metrics on :data:`WINDOW` (pressing, measured against the mean contact force) and on
+        :data:`RELEASE_WINDOW` (free motion with the hand after the release, measured
+        against the plateau's mean operator force); None if the run stopped before.
+    contact_class, release_class : str
+        The class of each phase ("not reached" after a safety stop).
+    settling_time : float
+        After the first contact (s), from which the contact force stays within
+        :data:`TOLERANCE` of 5 |F_o,z| until the plateau ends; NaN unless the contact phase
+        settled.
+    mean_ratio : float
+        Mean contact force over mean |F_o,z| on the plateau (the amplification, 5 ideally).
+    peak_force : float
+        Largest contact force (N).
+    itae : float
+        ∫ (t − t_c) |F_c − 5 |F_o,z|| dt from the first contact t_c to the plateau's end
+        (N·s²), the ranking of :func:`best_per_surface`; inf for a divergent run.
+    """
+
+    gain: float
+    surface: str
+    run: BilateralRun
+    classification: Classification
+    contact_phase: PhaseMetrics | None
+    release_phase: PhaseMetrics | None
+    contact_class: str
+    release_class: str
+    settling_time: float
+    mean_ratio: float
+    peak_force: float
+    itae: float
+
+
+_RANK = {"settled": 0, "sustained oscillation": 1, "divergent": 2}
+
+
+def classify(run: BilateralRun, gain: float, surface: str) -> ImpactOutcome:
+    """Apply the metrics of the module docstring to one run of :func:`impact_test`.
+
+    Parameters
+    ----------
+    run : BilateralRun
+        A run of :func:`impact_test` (duration at least :data:`RELEASE_WINDOW`'s end).
+    gain : float
+        Its β_o/c_v (m/(N·s)).
+    surface : str
+        Its surface.
+
+    Returns
+    -------
+    ImpactOutcome
+    """
+    d = run.data
+    t = d.time.values
+    contact, operator = d.contact_force.values, -d.operator_force.values[:, 2]
+    onsets = [ev.time for ev in run.events if ev.onset]
+    t_c = onsets[0] if onsets else float("nan")
+    reached = not run.stop_reason and t[-1] >= RELEASE_WINDOW[1] - 1e-9
+    press = PhaseMetrics.of(run, WINDOW) if reached else None
+    free = PhaseMetrics.of(run, RELEASE_WINDOW) if reached else None
+    if press is None or free is None:
+        press_class = free_class = "not reached"
+        label: Classification = "divergent"
+        ratio = settle = float("nan")
+    else:
+        press_class = press.label(max(press.mean_environment, 1e-9), pressing=True)
+        free_class = free.label(max(press.mean_operator, 1e-9), pressing=False)
+        label = max(press_class, free_class, key=_RANK.__getitem__)  # type: ignore[assignment]
+        ratio = press.mean_environment / press.mean_operator
+        settle = float("nan")
+        if press_class == "settled" and np.isfinite(t_c):
+            upto = t <= WINDOW[1]
+            settle = settling_time(
+                t[upto],
+                (contact - 5.0 * operator)[upto],
+                0.0,
+                TOLERANCE * press.mean_environment,
+                start=t_c,
+            )
+    span = (t >= (t_c if np.isfinite(t_c) else t[-1])) & (t <= WINDOW[1])
+    error = np.abs(contact - 5.0 * operator)
+    itae = float(np.trapezoid((t[span] - t_c) * error[span], t[span])) if span.sum() > 1 else np.inf
+    return ImpactOutcome(
+        gain=gain,
+        surface=surface,
+        run=run,
+        classification=label,
+        contact_phase=press,
+        release_phase=free,
+        contact_class=press_class,
+        release_class=free_class,
+        settling_time=settle,
+        mean_ratio=ratio,
+        peak_force=float(contact.max()),
+        itae=itae if label != "divergent" else float("inf"),
+    )
+
+
+def impact_test(
+    gain: float,
+    surface: str | ContactLaw,
+    *,
+    robot: ElasticJointRobot | None = None,
+    pose: str = "stiff",
+    operator: Operator | None = None,
+    joint: JointOptions | None = None,
+    duration: float = 3.0,
+    substeps: int = 2,
+) -> BilateralRun:
+    """One run of Fig. 2.15: the operator's push amplified five times onto a surface.
+
+    Parameters
+    ----------
+    gain : float
+        β_o/c_v (m/(N·s)), ≥ 0; m_v/c_v = 0.005 s.
+    surface : str or ContactLaw
+        A key of :data:`SURFACES` or a law of its own; the surface lies :data:`GAP` below
+        the tool.
+    robot : ElasticJointRobot, optional
+        :func:`~compliant.robots.kuka_lwr4` by default.
+    pose : str
+        Named pose of :data:`~compliant.robots.KUKA_LWR4_POSES`.
+    operator : Operator, optional
+        :func:`firm_operator` by default.
+    joint : JointOptions, optional
+        Joint-model options (friction for the pull-off).
+    duration : float
+        Simulated time (s).
+    substeps : int
+        Integration steps per 1 ms sample.
+
+    Returns
+    -------
+    BilateralRun
+    """
+    robot = kuka_lwr4() if robot is None else robot
+    q0 = KUKA_LWR4_POSES[pose]
+    law = SURFACES[surface][0] if isinstance(surface, str) else surface
+    tool = robot.frame_position(q0, robot.frames.end_effector)
+    loop = AdmittanceLoop.amplification(gain, TIME_CONSTANT)
+    return simulate_bilateral(
+        robot,
+        q0,
+        loop,
+        duration=duration,
+        operator=firm_operator() if operator is None else operator,
+        surface=Surface(law=law, height=float(tool[2]) - GAP),
+        joint=joint,
+        substeps=substeps,
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImpactStudy:
+    """The nine impact runs next to the robust margins and the seed's statements.
+
+    Attributes
+    ----------
+    outcomes : dict of (float, str) to ImpactOutcome
+        (gain, surface) → outcome.
+    margins : dict of float to RobustStabilityMargin
+        Certified robust stability margin of each gain for the human and stiff-environment
+        boxes of §2.5.2 (z axis, continuous outer loop, at the same pose).
+    best : dict of str to float
+        Surface → gain of its best response (:func:`best_per_surface`).
+    """
+
+    outcomes: dict[tuple[float, str], ImpactOutcome]
+    margins: dict[float, RobustStabilityMargin]
+    best: dict[str, float] = field(default_factory=dict)
+
+
+def best_per_surface(outcomes: dict[tuple[float, str], ImpactOutcome]) -> dict[str, float]:
+    """Gain of the best response on each surface: settled before oscillating before divergent,
+    then the smallest ITAE of F_c − 5 |F_o|.
+
+    Parameters
+    ----------
+    outcomes : dict of (float, str) to ImpactOutcome
+    """
+    best: dict[str, float] = {}
+    for surface in dict.fromkeys(s for _, s in outcomes):
+        runs = [o for (_, s), o in outcomes.items() if s == surface]
+        best[surface] = min(runs, key=lambda o: (_RANK[o.classification], o.itae)).gain
+    return best
+
+
+def impact_study(
+    *,
+    robot: ElasticJointRobot | None = None,
+    gains: tuple[float, ...] = GAINS,
+    surfaces: tuple[str, ...] = tuple(SURFACES),
+    operator: Operator | None = None,
+    substeps: int = 2,
+) -> ImpactStudy:
+    """Run and classify the impact tests of Fig. 2.15 and the margin of each gain.
+
+    Parameters
+    ----------
+    robot : ElasticJointRobot, optional
+        :func:`~compliant.robots.kuka_lwr4` by default.
+    gains : tuple of float
+        β_o/c_v values (m/(N·s)).
+    surfaces : tuple of str
+        Keys of :data:`SURFACES`.
+    operator : Operator, optional
+        :func:`firm_operator` by default.
+    substeps : int
+        Integration steps per 1 ms sample.
+
+    Returns
+    -------
+    ImpactStudy
+    """
+    robot = kuka_lwr4() if robot is None else robot
+    outcomes = {
+        (g, s): classify(impact_test(g, s, robot=robot, operator=operator, substeps=substeps), g, s)
+        for g in gains
+        for s in surfaces
+    }
+    q0 = KUKA_LWR4_POSES["stiff"]
+    margins = {
+        g: robust_stability_margin(
+            TwoPort.from_robot(
+                robot, q0, regulator_o=Admittance(gain=g, time_constant=TIME_CONSTANT)
+            ),
+            UncertainImpedance.human(),
+            UncertainImpedance.stiff_environment(),
+            axis="z",
+        )
+        for g in gains
+    }
+    study = ImpactStudy(outcomes=outcomes, margins=margins)
+    return replace(study, best=best_per_surface(outcomes))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PullOff:
+    """Fig. 2.16: a quick pull-off at the low gain with and without drive friction.
+
+    Attributes
+    ----------
+    with_friction, without_friction : BilateralRun
+    pull_start : float
+        Time the operator's force starts to reverse (s).
+    stiction_time : float
+        How much later the tool leaves the surface with friction than without (s), the
+        lift-off being the contact's first release after the pull starts.
+    extra_tool_force : float
+        Largest difference of the end-effector contact force between the two runs during
+        the pull (N): the force the friction makes the tool keep.
+    operator_force_difference : float
+        Largest difference of the operator's measured force between the two runs over the
+        same time (N): what the operator feels of the friction.
+    friction : Friction
+        The drive friction used.
+    """
+
+    with_friction: BilateralRun
+    without_friction: BilateralRun
+    pull_start: float
+    stiction_time: float
+    extra_tool_force: float
+    operator_force_difference: float
+    friction: Friction
+
+
+def kuka_drive_friction(robot: ElasticJointRobot | None = None) -> Friction:
+    """Drive friction assumed for the pull-off: Coulomb 1.5 % of each joint's torque limit,
+    breakaway 1.3 times that below 0.02 rad/s, viscous 0.5 N·m·s/rad, sign smoothed over
+    2 mrad/s (harmonic drives lose a few per cent of their rated torque to friction).
+
+    Parameters
+    ----------
+    robot : ElasticJointRobot, optional
+        For its torque limits; :func:`~compliant.robots.kuka_lwr4` by default.
+    """
+    robot = kuka_lwr4() if robot is None else robot
+    limits = np.array(robot.model.effortLimit)
+    return Friction(
+        coulomb=0.015 * limits,
+        viscous=np.full(robot.n, 0.5),
+        static=0.0195 * limits,
+        stribeck_velocity=0.02,
+        smoothing_velocity=2e-3,
+    )
+
+
+def pull_off(
+    *,
+    robot: ElasticJointRobot | None = None,
+    gain: float = GAINS[0],
+    surface: str = "rubber",
+    friction: Friction | None = None,
+    side: Literal["motor", "link"] = "link",
+    pull_start: float = 1.0,
+    substeps: int = 2,
+) -> PullOff:
+    """Press with 20 N (100 N on the surface), then pull off quickly (Fig. 2.16).
+
+    The operator's own force goes from 20 N down to 15 N up within 0.05 s at
+    ``pull_start``; the run ends 0.6 s later. Both runs relinearize every step (the drive
+    friction's slope near zero velocity is steep).
+
+    Parameters
+    ----------
+    robot : ElasticJointRobot, optional
+        :func:`~compliant.robots.kuka_lwr4` by default.
+    gain : float
+        β_o/c_v (m/(N·s)); the low gain 0.0115 by default.
+    surface : str
+        Key of :data:`SURFACES`.
+    friction : Friction, optional
+        :func:`kuka_drive_friction` by default.
+    side : {"link", "motor"}
+        Where the friction acts (:class:`~compliant.simulate.elastic_joint.JointOptions`):
+        at the link output by default; in the drives the joint-torque feedback rejects it.
+    pull_start : float
+        Time the pull starts (s), ≥ 0.5 (the press must have settled).
+    substeps : int
+        Integration steps per 1 ms sample.
+
+    Returns
+    -------
+    PullOff
+    """
+    robot = kuka_lwr4() if robot is None else robot
+    friction = kuka_drive_friction(robot) if friction is None else friction
+    force = Profile(
+        times=[0.05, 0.15, pull_start, pull_start + 0.05],
+        values=[[0, 0, 0], [0, 0, -20.0], [0, 0, -20.0], [0, 0, 15.0]],
+        shape="smooth",
+    )
+    hand = replace(firm_operator(), force=force)
+    runs = {}
+    joints = (
+        ("with", JointOptions(friction=friction, friction_side=side)),
+        ("without", JointOptions()),
+    )
+    for key, joint in joints:
+        law = SURFACES[surface][0]
+        q0 = KUKA_LWR4_POSES["stiff"]
+        tool = robot.frame_position(q0, robot.frames.end_effector)
+        runs[key] = simulate_bilateral(
+            robot,
+            q0,
+            AdmittanceLoop.amplification(gain, TIME_CONSTANT),
+            duration=pull_start + 0.6,
+            operator=hand,
+            surface=Surface(law=law, height=float(tool[2]) - GAP),
+            joint=joint,
+            substeps=substeps,
+            relinearize_every=1,
+        )
+
+    def lift_off(run: BilateralRun) -> float:
+        releases = [ev.time for ev in run.events if not ev.onset and ev.time >= pull_start]
+        return releases[0] if releases else float("nan")
+
+    w, wo = runs["with"], runs["without"]
+    t = w.data.time.values
+    during = t >= pull_start
+    tool_diff = np.abs(w.data.contact_force.values - wo.data.contact_force.values)[during]
+    op_diff = np.abs(w.data.operator_force.values[:, 2] - wo.data.operator_force.values[:, 2])[
+        during
+    ]
+    return PullOff(
+        with_friction=w,
+        without_friction=wo,
+        pull_start=pull_start,
+        stiction_time=lift_off(w) - lift_off(wo),
+        extra_tool_force=float(tool_diff.max()),
+        operator_force_difference=float(op_diff.max()),
+        friction=friction,
+    )

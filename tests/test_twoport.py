@@ -169,3 +169,19 @@ def test_bad_inputs(kuka, q0):
         OuterLoop(sample_time=-1.0)
     with pytest.raises(ParameterError):
         TwoPort.from_robot(kuka, q0, regulator_o=REG, amplification=0.0)
+
+
+def test_state_space_models_name_their_signals():
+    from compliant.controllers import Admittance
+    from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
+
+    tp = TwoPort.from_robot(
+        kuka_lwr4(),
+        KUKA_LWR4_POSES["fig_2_13"],
+        regulator_o=Admittance(gain=0.017, time_constant=0.005),
+    )
+    sys = tp.axis_state_space("z")
+    assert sys.input_labels == ["F_o[z]", "-F_e[z]"]
+    assert sys.output_labels == ["V_o[z]", "V_e[z]"]
+    full = tp.state_space()
+    assert full.input_labels[6] == "-F_e[x]" and full.output_labels[11] == "V_e[rz]"

@@ -914,10 +914,17 @@ class TwoPort:
         select = np.zeros((6, len(ports)))
         select[[p % 6 for p in ports], range(len(ports))] = 1.0
         command = mech[:, n:] * (self._redundancy_resolution @ select) * regulators
-        return torque_path + command
+        sys = torque_path + command
+        axes = ("x", "y", "z", "rx", "ry", "rz")
+        inputs = [f"F_o[{axes[p]}]" if p < 6 else f"-F_e[{axes[p - 6]}]" for p in ports]
+        outputs = [f"V_o[{axes[p]}]" if p < 6 else f"V_e[{axes[p - 6]}]" for p in ports]
+        return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=inputs, outputs=outputs)
 
     def state_space(self) -> control.StateSpace:
         """Y(s) as a python-control system, 12 inputs [F_o; −F_e], 12 outputs [V_o; V_e].
+
+        The signals are named ``F_o[x]`` … ``F_o[rz]``, ``-F_e[x]`` … and ``V_o[x]`` …,
+        ``V_e[x]`` … (the axis in brackets).
 
         Physical variant only; regulators must be scalar (one parameter set). The sampled
         loop's delay is a Padé approximation (:class:`OuterLoop`).

@@ -48,3 +48,47 @@ def test_simulate_impact_prints_the_classified_outcome(capsys):
     out = capsys.readouterr().out
     assert out.startswith("β_o/c_v = 0.0115 on rubber: ")
     assert any(word in out for word in ("settled", "sustained oscillation", "divergent"))
+
+
+JOINTS = """stiffness = [14960, 14960, 8500, 8500, 8500, 3230, 3230]
+damping = [7.3, 7.7, 3.1, 3.1, 0.42, 0.21, 0.078]
+rotor_inertia = [3.1, 3.0, 2.01, 1.92, 0.776, 0.391, 0.399]
+wrist_center = "lwr_wrist_center"
+"""
+
+
+def _robot_files(tmp_path, joints=JOINTS):
+    from compliant.robots.kuka_lwr4 import kuka_lwr4_urdf
+
+    (tmp_path / "arm.urdf").write_text(kuka_lwr4_urdf(), encoding="utf-8")
+    (tmp_path / "joints.toml").write_text(joints, encoding="utf-8")
+    return ["analyze", str(tmp_path / "arm.urdf"), "--joints", str(tmp_path / "joints.toml"),
+            "--handle", "lwr_operator_sensor", "--tool", "lwr_ee_sensor"]  # fmt: skip
+
+
+def test_analyze_reports_checks_indices_and_the_certified_margin(tmp_path, capsys):
+    argv = [*_robot_files(tmp_path), "--q", "0,0.5,0,-1.4,0,1.2,0", "--out", str(tmp_path / "f")]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "joint gains designed by pole placement" in out
+    assert "(positive definite)" in out
+    assert "C_beta = " in out and "C_I = " in out
+    assert "Certified over every frequency" in out
+    assert sorted(p.name for p in (tmp_path / "f").iterdir()) == [
+        "margin.png", "nyquist.png", "twoport.png"
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("joints", "q", "message"),
+    [
+        (JOINTS.replace("damping", "dumping"), "0,0,0,0,0,0,0", "unknown fields ['dumping']"),
+        (JOINTS, "0,zero", "--q must be comma-separated"),
+        (JOINTS, "0,0.5,0", "q must have shape (7,)"),
+    ],
+)
+def test_analyze_input_errors_are_one_line(tmp_path, capsys, joints, q, message):
+    assert main([*_robot_files(tmp_path, joints), "--q", q]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("compliant analyze: error: ") and message in err
+    assert err.count("\n") == 1

@@ -55,6 +55,22 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"compliant {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    ana = sub.add_parser(
+        "analyze",
+        help="your own robot: the two-port's checks, indices and robust margin",
+        description="Build an elastic-joint robot from a URDF and a joint data file (TOML: "
+        "stiffness, damping, rotor_inertia lists, optional [gains] KP/KD/KT/KS and "
+        "wrist_center), and evaluate one admittance regulator's two-port at a configuration.",
+    )
+    ana.add_argument("urdf", type=Path, help="the robot's URDF file")
+    ana.add_argument("--joints", type=Path, required=True, help="joint data file (TOML)")
+    ana.add_argument("--q", required=True, help="configuration: comma-separated angles (rad)")
+    ana.add_argument("--handle", required=True, help="frame of the operator's force sensor")
+    ana.add_argument("--tool", required=True, help="frame of the tool's force sensor")
+    ana.add_argument("--axis", default="z", help="Cartesian axis; default: z")
+    ana.add_argument("--gain", type=float, default=0.017, help="β_o/c_v (m/(N·s))")
+    ana.add_argument("--time-constant", type=float, default=0.005, help="m_v/c_v (s)")
+    ana.add_argument("--out", type=Path, help="folder for the figures")
     sim = sub.add_parser("simulate", help="time-domain interaction simulations")
     sub_sim = sim.add_subparsers(dest="scenario", required=True)
     every = sub_sim.add_parser(
@@ -184,6 +200,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             for path in written:
                 print(path)
             print(f"wrote {len(written)} files into {args.out / args.name}", file=sys.stderr)
+        elif args.command == "analyze":
+            from compliant.analyze import analyze_robot, load_joint_data, parse_configuration
+
+            report = analyze_robot(
+                args.urdf,
+                load_joint_data(args.joints),
+                parse_configuration(args.q),
+                handle=args.handle,
+                tool=args.tool,
+                axis=args.axis,
+                gain=args.gain,
+                time_constant=args.time_constant,
+                out=args.out,
+            )
+            print(report.text)
         elif args.command == "simulate":
             _simulate(args)
         elif args.command == "report":

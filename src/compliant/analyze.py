@@ -1,0 +1,258 @@
+"""One's own robot from a URDF: its two-port's checks, indices and robust margin.
+
+:func:`load_joint_data` reads the joint data a URDF does not hold (stiffness, damping, rotor
+inertia, joint-controller gains, the wrist-centre frame) from a TOML file;
+:func:`analyze_robot` builds the robot, proposes joint gains by the documented pole-placement
+rule where none are given, and evaluates the two-port of one admittance regulator on one
+axis: model checks, performance indices (seed 000, eqs. 2.23–2.25), the robust-stability margin
+(eq. 2.11) and figures.
+"""
+
+from __future__ import annotations
+
+import tomllib
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from compliant.errors import ParameterError
+
+__all__ = ["JointData", "RobotAnalysis", "analyze_robot", "load_joint_data", "parse_configuration"]
+
+_VECTORS = ("stiffness", "damping", "rotor_inertia")
+_GAINS = ("KP", "KD", "KT", "KS")
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointData:
+    """Per-joint data of an elastic-joint robot (seed 000, eqs. 2.37–2.40).
+
+    Attributes
+    ----------
+    stiffness, damping, rotor_inertia : tuple of float
+        K (N·m/rad), D₁ (N·m·s/rad), B (kg·m², link side), one per joint.
+    gains : dict of str to tuple of float, or None
+        K_P, K_D, K_T, K_S per joint; None to design them by pole placement.
+    wrist_center : str or None
+        Frame whose Jacobian resolves the redundancy (§2.3); None: the tool frame.
+    """
+
+    stiffness: tuple[float, ...]
+    damping: tuple[float, ...]
+    rotor_inertia: tuple[float, ...]
+    gains: dict[str, tuple[float, ...]] | None = None
+    wrist_center: str | None = None
+
+
+def load_joint_data(path: str | Path) -> JointData:
+    """Read a joint data file.
+
+    The file holds ``stiffness``, ``damping`` and ``rotor_inertia`` (lists, one entry per
+    joint), optionally a ``[gains]`` table with ``KP``, ``KD``, ``KT``, ``KS`` lists and a
+    ``wrist_center`` frame name.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or not TOML, or a field is missing, unknown or not a list of
+        numbers (the field is named).
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(f"joint data file {str(p)!r} not found") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"joint data file {str(p)!r} is not valid TOML: {err}") from None
+    unknown = set(data) - {*_VECTORS, "gains", "wrist_center"}
+    if unknown:
+        raise ParameterError(f"{p}: unknown fields {sorted(unknown)}")
+
+    def vector(name: str, value: object) -> tuple[float, ...]:
+        if not isinstance(value, list) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value
+        ):
+            raise ParameterError(f"{p}: {name} must be a list of numbers, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    missing = [name for name in _VECTORS if name not in data]
+    if missing:
+        raise ParameterError(f"{p}: missing fields {missing} (one entry per joint)")
+    gains = data.get("gains")
+    if gains is not None:
+        if not isinstance(gains, dict) or set(gains) != set(_GAINS):
+            raise ParameterError(f"{p}: [gains] must hold exactly {list(_GAINS)}")
+        gains = {k: vector(f"gains.{k}", gains[k]) for k in _GAINS}
+    wrist = data.get("wrist_center")
+    if wrist is not None and not isinstance(wrist, str):
+        raise ParameterError(f"{p}: wrist_center must be a frame name, got {wrist!r}")
+    return JointData(
+        **{name: vector(name, data[name]) for name in _VECTORS}, gains=gains, wrist_center=wrist
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotAnalysis:
+    """What :func:`analyze_robot` computed.
+
+    Attributes
+    ----------
+    text : str
+        The printed report.
+    figures : list of Path
+        Figures written.
+    margin : RobustStabilityMargin
+        The margin of the regulator on the axis.
+    costs : dict of str to float
+        C_β, C_T and C_I (eqs. 2.23–2.25).
+    """
+
+    text: str
+    figures: list[Path]
+    margin: object
+    costs: dict[str, float]
+
+
+def analyze_robot(
+    urdf: str | Path,
+    joints: JointData,
+    q: ArrayLike,
+    *,
+    handle: str,
+    tool: str,
+    axis: str = "z",
+    gain: float = 0.017,
+    time_constant: float = 0.005,
+    amplification: float = 5.0,
+    out: str | Path | None = None,
+) -> RobotAnalysis:
+    """Build the robot, check it, and evaluate one admittance regulator's two-port.
+
+    Parameters
+    ----------
+    urdf : str or Path
+        URDF file (or XML text).
+    joints : JointData
+        Joint data; without gains, they are designed at ``q`` (:func:`design_joint_gains`).
+    q : array_like, shape (n,)
+        Configuration (rad).
+    handle, tool : str
+        Frames of the operator's and the tool's force sensors.
+    axis : str
+        Cartesian axis of the two-port.
+    gain, time_constant : float
+        The admittance regulator β_o/c_v (m/(N·s)) and m_v/c_v (s).
+    amplification : float
+        Force amplification β (eq. 2.23).
+    out : str or Path, optional
+        Folder for the figures (none written without it).
+
+    Returns
+    -------
+    RobotAnalysis
+    """
+    from compliant.controllers import Admittance
+    from compliant.plotting.frequency import save_figure
+    from compliant.plotting.results import plot_margin_curve, plot_nyquist, plot_twoport_entries
+    from compliant.robots import (
+        ElasticJointRobot,
+        InteractionFrames,
+        JointControllerGains,
+        design_joint_gains,
+    )
+    from compliant.robust import robust_stability_margin
+    from compliant.twoport import DEFAULT_OMEGA, TwoPort
+    from compliant.twoport.indices import amplification_cost, itae, transparency_cost
+    from compliant.uncertainty import UncertainImpedance
+
+    qa = np.asarray(q, dtype=float)
+    frames = InteractionFrames(
+        operator=handle, end_effector=tool, wrist_center=joints.wrist_center or tool
+    )
+    data = dict(
+        stiffness=joints.stiffness, damping=joints.damping, rotor_inertia=joints.rotor_inertia
+    )
+    lines: list[str] = []
+    if joints.gains is None:
+        n = len(joints.stiffness)
+        draft = ElasticJointRobot.from_urdf(
+            urdf,
+            gains=JointControllerGains(KP=np.ones(n), KD=np.ones(n), KT=0.0, KS=0.0),
+            frames=frames,
+            **data,
+        )
+        design = design_joint_gains(draft, qa)
+        gains = design.gains
+        lines.append("joint gains designed by pole placement (docs: KUKA LWR 4+ model):")
+    else:
+        gains = JointControllerGains(**{k: np.asarray(v) for k, v in joints.gains.items()})
+        lines.append("joint gains as given:")
+    for name in _GAINS:
+        values = np.array2string(np.asarray(getattr(gains, name)), precision=4, max_line_width=200)
+        lines.append(f"  {name} = {values}")
+    robot = ElasticJointRobot.from_urdf(urdf, gains=gains, frames=frames, **data)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        lin = robot.linearize(qa)
+    eig_m = np.linalg.eigvalsh(lin.M)
+    lines += [
+        f"robot: {robot.n} joints, q = {np.round(qa, 4).tolist()} rad",
+        f"  mass matrix M(q): symmetric, eigenvalues in [{eig_m.min():.4g}, {eig_m.max():.4g}] "
+        f"kg·m² ({'positive definite' if eig_m.min() > 0 else 'NOT positive definite'})",
+        "  each joint's own loop is asymptotically stable (checked)",
+        *(f"  warning: {w.message}" for w in caught),
+    ]
+    regulator = Admittance(gain=gain, time_constant=time_constant)
+    tp = TwoPort.from_robot(robot, qa, regulator_o=regulator, amplification=amplification)
+    Y = tp.axis_response(DEFAULT_OMEGA, axis)
+    human, environment = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
+    res = robust_stability_margin(tp, human, environment, axis=axis)
+    costs = {
+        "C_beta": float(amplification_cost(Y, amplification)),
+        "C_T": float(transparency_cost(Y)),
+    }
+    try:
+        t, y, set_point = tp.step_response_eo(axis)
+        costs["C_I"] = float(itae(t, y, set_point))
+    except ParameterError as err:
+        costs["C_I"] = float("nan")
+        lines.append(f"  ITAE not defined: {err}")
+    lines += [
+        f"two-port, axis {axis}, admittance β_o/c_v = {gain:g} m/(N·s), m_v/c_v = "
+        f"{time_constant:g} s, amplification {amplification:g}:",
+        f"  C_beta = {costs['C_beta']:.4g} (eq. 2.23), C_T = {costs['C_T']:.4g} (eq. 2.24), "
+        f"C_I = {costs['C_I']:.4g} (eq. 2.25)",
+        f"robust stability against the human {human} and the environment {environment}:",
+        *("  " + line for line in res.summary().splitlines()),
+    ]
+    figures: list[Path] = []
+    if out is not None:
+        folder = Path(out)
+        folder.mkdir(parents=True, exist_ok=True)
+        figures.append(save_figure(plot_twoport_entries(DEFAULT_OMEGA, Y), folder / "twoport.png"))
+        figures.append(save_figure(plot_margin_curve(res), folder / "margin.png"))
+        nominal = tuple(human.nominal), tuple(environment.nominal)
+        figures.append(
+            save_figure(plot_nyquist(DEFAULT_OMEGA, Y, *nominal), folder / "nyquist.png")
+        )
+        lines += [f"wrote {f}" for f in figures]
+    return RobotAnalysis(text="\n".join(lines), figures=figures, margin=res, costs=costs)
+
+
+def parse_configuration(text: str) -> NDArray:
+    """A configuration given on the command line: comma-separated joint angles (rad).
+
+    Raises
+    ------
+    ParameterError
+        If an entry is not a number.
+    """
+    try:
+        return np.array([float(v) for v in text.split(",") if v.strip()])
+    except ValueError:
+        raise ParameterError(
+            f"--q must be comma-separated joint angles in rad, got {text!r}"
+        ) from None

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from compliant.cli import main
+from compliant.compare import relative_error
 from compliant.reproduce.kazerooni import (
     DEFAULT_TOLERANCE,
     EXAMPLE_6_1_BOUND,
     G_ROUNDING,
     _eigen_comparisons,
     build_case,
-    relative_error,
     reproduce_kazerooni,
 )
 from compliant.reproduce.kazerooni_data import CHAPTER_7, EXAMPLE_6_1, EXAMPLE_6_2

@@ -1,4 +1,7 @@
-"""Figures of seed 001's chapters 6 and 7 (Figs. 6-2 … 6-7, 6-9 … 6-11, 7-6)."""
+"""Figures of seed 001's chapters 6 and 7 (Figs. 6-2 … 6-7, 6-9 … 6-11, 7-6).
+
+They draw what the reproduction computed (its designs and observers); nothing is designed here.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.design.ltr import design_ltr_observer
 from compliant.plotting.frequency import plot_matrix_magnitude, plot_singular_values, save_figure
-from compliant.reproduce.kazerooni_data import CHAPTER_7
 
 if TYPE_CHECKING:
     from compliant.design.impedance_design import ImpedanceDesign
@@ -62,12 +63,9 @@ def _closed_loop_and_robustness(
 def _figure_6_3(rep: KazerooniReproduction, w: NDArray, e: NDArray, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from compliant.reproduce.kazerooni import build_case
-    from compliant.reproduce.kazerooni_data import EXAMPLE_6_1
-
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for alpha in (5.0, 10.0):
-        d = build_case(EXAMPLE_6_1["case 1"], alpha=alpha)
+    for alpha, key in ((5.0, "6.1 case 1"), (10.0, "6.1 case 1, α = 10")):
+        d = rep.designs[key]
         plot_singular_values(w, d.robustness_singular_values(w), ax=ax, label=f"α = {alpha:g}")
     ax.loglog(w, e, color="k", linestyle=":", label="e(ω)")
     ax.set_title("Fig. 6-3: σ_max, σ_min of G_o(jω), Example 6.1 case 1")
@@ -75,16 +73,12 @@ def _figure_6_3(rep: KazerooniReproduction, w: NDArray, e: NDArray, path: Path) 
     return save_figure(fig, path)
 
 
-def _figure_7_6(w: NDArray, path: Path) -> Path:
+def _figure_7_6(rep: KazerooniReproduction, w: NDArray, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    ex = CHAPTER_7
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     target = None
-    for m3, m4 in ex.table_7_1:
-        obs = design_ltr_observer(
-            ex.A, ex.B, ex.C, ex.G, poles=[m3, m4], input_directions=[[1.0, 0.0], [0.0, 1.0]]
-        )
+    for (m3, m4), obs in rep.observers.items():
         recovered, target = obs.loop_singular_values(w)
         (line,) = ax.loglog(w, recovered[:, 0], label=f"K G_p, μ₃,₄ = {m3:g}, {m4:g}")
         ax.loglog(w, recovered[:, -1], color=line.get_color(), linestyle="--")
@@ -154,6 +148,6 @@ def kazerooni_figures(
         _closed_loop_and_robustness(
             d["6.2 case 2"], w, "Fig. 6-11: Example 6.2 case 2, α = 3", out / "fig_6_11.png", None
         ),
-        _figure_7_6(np.logspace(-2, 3, 400), out / "fig_7_6.png"),
+        _figure_7_6(rep, np.logspace(-2, 3, 400), out / "fig_7_6.png"),
     ]
     return paths

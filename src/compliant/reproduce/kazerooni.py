@@ -30,18 +30,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import control
 import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from compliant.compare import align_columns, align_rows, match_values, relative_error
 from compliant.design.impedance_design import (
     ImpedanceDesign,
     design_impedance_controller,
     force_free_inertia,
 )
-from compliant.design.ltr import design_ltr_observer, transmission_zeros
+from compliant.design.ltr import LTRObserver, design_ltr_observer, transmission_zeros
 from compliant.design.robustness import BendingModeBound
+from compliant.design.zeros import entry_zeros
 from compliant.impedance import TargetImpedance, modal_matrix
 from compliant.plant import ManipulatorModel
 from compliant.reproduce.kazerooni_data import (
@@ -181,6 +182,7 @@ class KazerooniReproduction:
     comparisons: list[ValueComparison]
     statements: list[StatementCheck]
     designs: dict[str, ImpedanceDesign]
+    observers: dict[tuple[float, float], LTRObserver]
     table_7_1: Table71Diagnosis
 
     @property
@@ -201,37 +203,6 @@ class KazerooniReproduction:
         return out
 
 
-def relative_error(computed: ArrayLike, printed: ArrayLike, floor: float = 0.01) -> float:
-    """Entrywise relative error with a floor of ``floor`` times the largest printed entry.
-
-    The difference is signed: a computed value of the opposite sign counts as an error of
-    about 2.
-
-    Parameters
-    ----------
-    computed, printed : array_like
-        Values of the same shape.
-    floor : float, optional
-        Entries smaller than ``floor`` times the largest |printed| are compared relative to
-        that value.
-
-    Returns
-    -------
-    float
-        max_k |c_k − p_k| / max(|p_k|, floor · max|p|).
-
-    Examples
-    --------
-    >>> relative_error([1.25, -2.0], [1.0, -2.0])
-    0.25
-    >>> relative_error([-1.0], [1.0])
-    2.0
-    """
-    c, p = np.asarray(computed), np.asarray(printed)
-    scale = np.maximum(np.abs(p), floor * np.abs(p).max())
-    return float(np.max(np.abs(c - p) / scale))
-
-
 def _compare(
     example: str, quantity: str, computed: ArrayLike, printed: ArrayLike, **kw: object
 ) -> ValueComparison:
@@ -244,33 +215,6 @@ def _compare(
         rel_error=relative_error(c, p),
         **kw,
     )
-
-
-def _match(computed: NDArray, printed: NDArray) -> NDArray:
-    """Index into ``computed`` of the nearest value to each printed value (one-to-one)."""
-    free = list(range(len(computed)))
-    idx = []
-    for p in printed:
-        j = min(free, key=lambda k: abs(computed[k] - p))
-        free.remove(j)
-        idx.append(j)
-    return np.array(idx)
-
-
-def _align_columns(computed: NDArray, printed: NDArray, rows: slice | None = None) -> NDArray:
-    """Scale each computed column onto the printed one (sign included).
-
-    For columns defined up to a factor only (eigenvectors built from latent vectors). The
-    least-squares scale is fitted on ``rows`` (default: all) and applied to the whole column,
-    so the other rows are compared, not fitted.
-    """
-    rows = slice(None) if rows is None else rows
-    out = np.empty(printed.shape, dtype=complex)
-    for k in range(printed.shape[1]):
-        c, p = computed[:, k], printed[:, k]
-        scale = np.vdot(c[rows], p[rows]) / np.vdot(c[rows], c[rows])
-        out[:, k] = c * scale
-    return np.real_if_close(out, tol=1e6)
 
 
 def build_case(case: DesignCase, alpha: float | None = None) -> ImpedanceDesign:
@@ -287,18 +231,18 @@ def _eigen_comparisons(label: str, design: ImpedanceDesign, case: DesignCase) ->
     pr = case.printed
     lam = design.target.eigenvalues
     if "Lambda" in pr:
-        j = _match(lam, pr["Lambda"])
+        j = match_values(lam, pr["Lambda"])
         out.append(_compare(label, "Λ (target eigenvalues)", lam[j], pr["Lambda"]))
         if "V" in pr:
             V = design.target.joint_space_eigenvectors(design.plant.Jc)[:, j]
             out.append(
-                _compare(label, "V (up to column scale)", _align_columns(V, pr["V"]), pr["V"])
+                _compare(label, "V (up to column scale)", align_columns(V, pr["V"]), pr["V"])
             )
         if "U" in pr:
             n = design.plant.n
             # Link columns: the scale of q_i, fitted on the V rows only (U₁₁ = V), so rows
             # 2n+1..3n are compared, not fitted. Actuator columns: no free scale (U₂₂ = I).
-            link = _align_columns(design.U[:, j], pr["U"][:, : 2 * n], rows=slice(0, 2 * n))
+            link = align_columns(design.U[:, j], pr["U"][:, : 2 * n], rows=slice(0, 2 * n))
             actuator = np.real_if_close(design.U[:, 2 * n :], tol=1e6)
             out.append(
                 _compare(
@@ -377,7 +321,9 @@ def _example_6_1(comparisons: list, statements: list, designs: dict) -> None:
         )
     )
 
-    checks = {a: build_case(c1, alpha=a).check_robustness(e, w) for a in (5.0, 10.0)}
+    designs["6.1 case 1, α = 10"] = build_case(c1, alpha=10.0)  # Fig. 6-3
+    by_alpha = {5.0: designs["6.1 case 1"], 10.0: designs["6.1 case 1, α = 10"]}
+    checks = {a: d.check_robustness(e, w) for a, d in by_alpha.items()}
     for a, verb, want in ((5.0, "meets", True), (10.0, "violates", False)):
         chk = checks[a]
         statements.append(
@@ -511,16 +457,12 @@ def _elemental_zeros(design: ImpedanceDesign, case: DesignCase) -> list[ValueCom
     """Zeros of each entry of Jc G_cl(s), without those cancelling closed-loop poles."""
     out = []
     cl = design.closed_loop()
-    poles = cl.poles()
-    scale = float(np.abs(poles).max())
     for i in range(2):
         for j in range(2):
             key = f"JcGcl_zeros_{i + 1}{j + 1}"
-            entry = control.ss(cl.A, cl.B[:, [j]], cl.C[[i], :], 0)
-            z = entry.zeros()
-            z = z[[np.min(np.abs(poles - x)) > 1e-6 * scale for x in z]].real
+            z = entry_zeros(cl.A, cl.B, cl.C, i, j).real
             printed = case.printed[key]
-            j_match = _match(z, printed)
+            j_match = match_values(z, printed)
             out.append(
                 ValueComparison(
                     example=case.name,
@@ -558,17 +500,17 @@ def _appendix_b(comparisons: list) -> None:
         _compare(
             "app. B",
             "eigenvalues",
-            lam[_match(lam, ex.printed["eigenvalues"])].real,
+            lam[match_values(lam, ex.printed["eigenvalues"])].real,
             ex.printed["eigenvalues"],
         )
     )
 
 
-def _chapter_7(comparisons: list, statements: list) -> None:
+def _chapter_7(comparisons: list, statements: list, observers: dict) -> None:
     ex = CHAPTER_7
     pr = ex.printed
     zeros = transmission_zeros(ex.A, ex.B, ex.C)
-    j = _match(zeros.zeros, pr["zeros"])
+    j = match_values(zeros.zeros, pr["zeros"])
     comparisons.append(_compare("ch. 7", "transmission zeros", zeros.zeros[j].real, pr["zeros"]))
     obs = design_ltr_observer(
         ex.A, ex.B, ex.C, ex.G, poles=[-30.0, -36.0], input_directions=[[1.0, 0.0], [0.0, 1.0]]
@@ -576,7 +518,7 @@ def _chapter_7(comparisons: list, statements: list) -> None:
     # [z_iᵀ, −w_iᵀ] is a null vector of the system matrix (eq. 7.12): one scale per finite
     # mode, shared by v_i = z_i and w_i, fitted on both together.
     m = pr["w"].shape[1]
-    pair = _align_rows(
+    pair = align_rows(
         np.hstack([obs.left_eigenvectors[:2], obs.input_directions[:2]]),
         np.hstack([pr["v_finite"], pr["w"]]),
     )
@@ -597,7 +539,7 @@ def _chapter_7(comparisons: list, statements: list) -> None:
         _compare(
             "ch. 7",
             "eig(A − BG) from the printed G",
-            sf[_match(sf, pr["state_feedback_poles"])].real,
+            sf[match_values(sf, pr["state_feedback_poles"])].real,
             pr["state_feedback_poles"],
             note="poles printed to 2 decimals",
             input_check=True,
@@ -608,7 +550,7 @@ def _chapter_7(comparisons: list, statements: list) -> None:
         _compare(
             "ch. 7",
             "zeros of G(sI − A)⁻¹B",
-            loop.zeros[_match(loop.zeros, pr["loop_zeros"])].real,
+            loop.zeros[match_values(loop.zeros, pr["loop_zeros"])].real,
             pr["loop_zeros"],
             input_check=True,
         )
@@ -618,14 +560,15 @@ def _chapter_7(comparisons: list, statements: list) -> None:
         o = design_ltr_observer(
             ex.A, ex.B, ex.C, ex.G, poles=[m3, m4], input_directions=[[1.0, 0.0], [0.0, 1.0]]
         )
+        observers[(m3, m4)] = o
         z, p = o.compensator_zeros(), o.compensator_poles()
         label = f"Table 7-I μ₃,₄ = {m3:g}, {m4:g}"
-        comparisons.append(_compare("ch. 7", f"{label}: zeros of K(s)", z[_match(z, kz)], kz))
+        comparisons.append(_compare("ch. 7", f"{label}: zeros of K(s)", z[match_values(z, kz)], kz))
         comparisons.append(
             _compare(
                 "ch. 7",
                 f"{label}: eigenvalues of K(s)",
-                p[_match(p, kp)],
+                p[match_values(p, kp)],
                 kp,
                 tolerance=1e-2,
                 note="computed by the seed with another velocity feedback B_v G_v than "
@@ -719,23 +662,21 @@ def diagnose_table_7_1() -> Table71Diagnosis:
     )
 
 
-def _align_rows(computed: NDArray, printed: NDArray) -> NDArray:
-    return _align_columns(np.asarray(computed).T, np.asarray(printed).T).T
-
-
 def reproduce_kazerooni() -> KazerooniReproduction:
     """Compute every printed value of seed 001 and check its robustness statements."""
     comparisons: list[ValueComparison] = []
     statements: list[StatementCheck] = []
     designs: dict[str, ImpedanceDesign] = {}
+    observers: dict[tuple[float, float], LTRObserver] = {}
     _example_6_1(comparisons, statements, designs)
     _example_6_2(comparisons, statements, designs)
     _appendix_b(comparisons)
-    _chapter_7(comparisons, statements)
+    _chapter_7(comparisons, statements, observers)
     return KazerooniReproduction(
         comparisons=comparisons,
         statements=statements,
         designs=designs,
+        observers=observers,
         table_7_1=diagnose_table_7_1(),
     )
 

@@ -16,7 +16,7 @@ from compliant.errors import GridLimitedWarning
 from compliant.response import FrequencyResponse
 from compliant.robust import nominal_stability, robust_stability_margin
 from compliant.robust.certify import ModalForm, excluded, hull_rectangle
-from compliant.robust.margin import _decide
+from compliant.robust.search import zero_exists
 from compliant.uncertainty import UncertainImpedance
 
 HUMAN = UncertainImpedance.human()
@@ -180,7 +180,7 @@ def test_interval_exclusion_agrees_with_dense_sampling():
     for i in np.flatnonzero(out)[::7]:
         ws = np.linspace(lo[i], hi[i], 2000)
         Ys = np.moveaxis(sys(1j * ws), -1, 0)
-        zero = _decide(Ys, HUMAN.rectangle(ws), WALL.rectangle(ws), np.full(ws.size, 0.7))
+        zero = zero_exists(Ys, HUMAN.rectangle(ws), WALL.rectangle(ws), np.full(ws.size, 0.7))
         assert not zero.any()
     # The radius bounds the actual variation.
     for i in range(0, lo.size, 10):

@@ -20,7 +20,8 @@ from compliant.controllers import PI, Admittance, LeadLag, RationalRegulator
 from compliant.errors import GridLimitedWarning, NoSetPointError
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
 from compliant.robust import complementary_stability, nominal_stability, robust_stability_margin
-from compliant.robust.margin import _decide, _nominal
+from compliant.robust.nominal import nominal_loop
+from compliant.robust.search import zero_exists
 from compliant.twoport import TwoPort, itae, step_itae
 from compliant.uncertainty import UncertainImpedance
 
@@ -445,7 +446,7 @@ def test_low_band_from_the_expansion_holds_and_stops_before_a_crossing(kuka):
     κ = 0.62 ends below the crossing that exists there."""
     tp = TwoPort.from_robot(*kuka, regulator_o=KUKA_REGULATORS["pi"][0])
     res = robust_stability_margin(tp, HUMAN, WALL, axis="z")
-    _, _, end = _nominal(tp.axis_realization("z"), HUMAN, WALL)
+    _, _, end = nominal_loop(tp.axis_realization("z"), HUMAN, WALL)
     kappa = 0.62
     assert res.margin < kappa and res.critical_frequency == pytest.approx(13.303, rel=1e-3)
     band = float(end.band(kappa, HUMAN, WALL))
@@ -453,11 +454,11 @@ def test_low_band_from_the_expansion_holds_and_stops_before_a_crossing(kuka):
     # The grid's lowest frequency is 1e-4 rad/s; far below it the exact test itself loses
     # the digits of det Y (entries ~1/ω, det Y finite).
     w = np.geomspace(1e-4, band, 4000)
-    zero = _decide(
+    zero = zero_exists(
         tp.axis_response(w, "z"), HUMAN.rectangle(w), WALL.rectangle(w), np.full(w.size, kappa)
     )
     assert not zero.any()
     w_c = np.array([res.critical_frequency])
-    assert _decide(
+    assert zero_exists(
         tp.axis_response(w_c, "z"), HUMAN.rectangle(w_c), WALL.rectangle(w_c), np.array([kappa])
     ).all()

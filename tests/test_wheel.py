@@ -31,9 +31,14 @@ def test_the_wheel_installs_and_runs_a_reproduction(tmp_path):
         [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
         check=True, capture_output=True, text=True,
     ).stdout.strip()  # fmt: skip
-    # The dependencies of this environment, without its editable install of the source.
+    # The dependencies of this environment (and what their path files do, e.g. the prefix of
+    # pinocchio's build), without its editable install of the source.
     deps = sysconfig.get_paths()["purelib"]
-    Path(site, "dependencies.pth").write_text(deps + "\n", encoding="utf-8")
+    lines = [deps]
+    for pth in sorted(Path(deps).glob("*.pth")):
+        if not pth.name.startswith("__editable__"):
+            lines += pth.read_text(encoding="utf-8").splitlines()
+    Path(site, "dependencies.pth").write_text("\n".join(lines) + "\n", encoding="utf-8")
     subprocess.run(
         [str(python), "-m", "pip", "install", "--no-deps", "-q", str(wheel)],
         check=True, capture_output=True, timeout=600,

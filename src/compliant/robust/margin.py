@@ -23,7 +23,6 @@ from compliant.errors import (
     GridLimitedWarning,
     ParameterError,
     ShapeError,
-    SingularMatrixError,
     UnstableNominalLoopError,
     UnsupportedModelError,
 )
@@ -34,14 +33,23 @@ from compliant.robust.certify import (
     ModalForm,
     certified_minimum,
 )
-from compliant.robust.exact import zero_possible, zero_witness
+from compliant.robust.exact import zero_witness
 from compliant.robust.mu import (
     destabilizing_parameters,
     mu_lower_bound,
     mu_peak_search,
     mu_upper_bound,
 )
-from compliant.twoport.model import LAURENT_RTOL, TwoPort, ZeroExpansion
+from compliant.robust.nominal import Multilinear, nominal_loop
+from compliant.robust.result import RobustStabilityMargin
+from compliant.robust.search import (
+    kappa_brackets,
+    kappa_search,
+    rectangle_sides,
+    refine_critical,
+    zero_exists,
+)
+from compliant.twoport.model import TwoPort, ZeroExpansion
 from compliant.uncertainty import (
     PARAMETER_NAMES,
     UncertainImpedance,
@@ -49,229 +57,13 @@ from compliant.uncertainty import (
     require_uncertain_impedance,
 )
 
-__all__ = ["DEFAULT_OMEGA", "RobustStabilityMargin", "nominal_stability", "robust_stability_margin"]
+__all__ = ["DEFAULT_OMEGA", "complementary_stability", "extended_grid", "robust_stability_margin"]
 
 #: The seed's grid: 200 log-spaced frequencies in [1e-2, 1e2] rad/s.
 DEFAULT_OMEGA = np.logspace(-2, 2, 200)
 #: Decades searched below and above the requested grid (see :func:`extended_grid`).
 EXTENSION_BELOW = 2.0
 EXTENSION_ABOVE = 3.0
-#: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
-REFINE_ROUNDS = 16
-
-
-@dataclass(frozen=True, kw_only=True)
-class RobustStabilityMargin:
-    """Result of :func:`robust_stability_margin`; arrays have the two-ports' batch shape.
-
-    Attributes
-    ----------
-    method : {"exact", "mu"}
-    margin : float or ndarray
-        The stability margin κ: exact method, the bracket's upper end (a destabilizing
-        parameter set exists at κ ≤ upper, none below lower on the analysed frequencies);
-        μ method, 1/sup μ_upper over the grid, a lower bound of the margin on that grid.
-        ≥ 1 means complementary stable.
-    lower, upper : float or ndarray
-        Bounds on the margin.
-    critical_frequency : float or ndarray
-        ω (rad/s) where the margin is attained (0 for a real pole through s = 0, NaN when the
-        margin is capped).
-    destabilizing : dict of str to float or ndarray
-        m_o, c_o, k_o, m_e, c_e, k_e of a destabilizing pair at the margin (NaN if capped).
-    omega : ndarray
-        Frequency grid analysed (rad/s): the requested one, extended unless ``extend`` is
-        False; refinement points are not listed.
-    per_frequency : ndarray, shape (..., n_omega)
-        Exact: κ(ω), the smallest box scale with det(I + Y Z) = 0 at jω (∞ where ≥ the cap;
-        NaN where pruned because it cannot lower the minimum). μ: 1/μ_upper(ω).
-    mu_upper, mu_lower : ndarray or None
-        μ bounds per frequency (μ method).
-    nominal_stable : bool or ndarray
-        Whether the nominal loop is stable, from its closed-loop poles.
-    nominal_stability_method : str
-        "poles" (exact closed-loop eigenvalues), "pade" (of the Padé realization of a
-        delayed loop) or "stated" (given by the caller with a frequency response).
-    capped_by : str or ndarray
-        "" when a destabilizing set bounds the margin, "mass" when a mass of the scaled box
-        reaches zero first (the loop's degree would change), "zero frequency" when a real
-        pole crosses s = 0, "infinite frequency" when roots escape through s = ∞.
-    grid_limited : bool
-        True when the verdict holds on the sampled frequencies only (a frequency response,
-        a delayed model, or ``search`` "grid"/"refined"); a :class:`GridLimitedWarning` was
-        emitted.
-    certified : bool or ndarray
-        The certified search closed: no destabilizing pair exists at any frequency of
-        ``band`` below ``lower`` (False wherever ``grid_limited``).
-    band : tuple of float
-        Frequencies the verdict covers (rad/s): (0, ∞) for the certified search when the
-        expansion at s = 0 decides the band below the search's start at every point, else
-        (ε, ∞) with ε the grid's first frequency (s = 0 and s = ∞ decided in closed form);
-        the grid's ends otherwise.
-    notes : tuple of str
-        What the analysis could not check for this input.
-    """
-
-    method: Literal["exact", "mu"]
-    margin: float | NDArray
-    lower: float | NDArray
-    upper: float | NDArray
-    critical_frequency: float | NDArray
-    destabilizing: dict[str, float | NDArray]
-    omega: NDArray
-    per_frequency: NDArray
-    mu_upper: NDArray | None
-    mu_lower: NDArray | None
-    nominal_stable: bool | NDArray
-    nominal_stability_method: str
-    capped_by: str | NDArray
-    grid_limited: bool = False
-    certified: bool | NDArray = False
-    band: tuple[float, float] = (0.0, np.inf)
-    notes: tuple[str, ...] = ()
-
-    def __repr__(self) -> str:
-        shape = np.shape(self.margin)
-        what = f"margin={self.margin:.6g}" if shape == () else f"batch of {shape}"
-        if self.grid_limited:
-            scope = "grid-limited"
-        elif np.all(self.certified):
-            scope = "certified over all frequencies"
-        else:
-            scope = "certified search not closed everywhere"
-        return f"RobustStabilityMargin({self.method}, {what}, {scope})"
-
-    def summary(self, index: tuple[int, ...] = ()) -> str:
-        """A report of one margin in the manner of MATLAB's ``robstab``.
-
-        Parameters
-        ----------
-        index : tuple of int
-            Which two-port of a batch (``()`` for a single one).
-
-        Returns
-        -------
-        str
-            The verdict, the margin with its bounds, the critical frequency and the
-            destabilizing values, what limited the margin, and the band the verdict holds on.
-        """
-        pick = lambda x: np.asarray(x)[index]  # noqa: E731
-        margin, lower, upper = (
-            float(pick(self.margin)),
-            float(pick(self.lower)),
-            float(pick(self.upper)),
-        )
-        stable = bool(pick(self.nominal_stable))
-        capped = str(pick(self.capped_by))
-        certified = bool(pick(self.certified))
-        w = float(pick(self.critical_frequency))
-        lines = []
-        if not stable:
-            lines.append("The nominal loop is unstable: there is no robust-stability margin.")
-        elif lower >= 1.0:
-            lines.append("The loop is robustly stable for the modelled uncertainty.")
-        elif upper < 1.0:
-            lines.append("The loop is NOT robustly stable for the modelled uncertainty.")
-        else:
-            lines.append("Robust stability is undecided: the bounds bracket 1.")
-        if stable:
-            lines.append(
-                f"-- It tolerates up to {100 * lower:.4g}% of the modelled uncertainty "
-                f"(margin {margin:.6g}, bounds [{lower:.6g}, {upper:.6g}])."
-            )
-            if capped == "":
-                values = ", ".join(
-                    f"{k} = {float(pick(v)):.4g}" for k, v in self.destabilizing.items()
-                )
-                lines.append(
-                    f"-- A destabilizing pair amounting to {100 * upper:.4g}% of the modelled "
-                    f"uncertainty puts a closed-loop pole at ±j{w:.6g} rad/s: {values}."
-                )
-            else:
-                what = {
-                    "mass": "a mass of the scaled boxes reaches zero (the loop's degree changes)",
-                    "zero frequency": "a real closed-loop pole crosses s = 0",
-                    "infinite frequency": "closed-loop roots escape through s = ∞",
-                }.get(capped, capped)
-                lines.append(f"-- The margin is limited because {what}.")
-        lo, hi = self.band
-        if self.grid_limited:
-            lines.append(
-                f"-- Grid-limited: decided on {np.size(self.omega)} frequencies in "
-                f"[{lo:.3g}, {hi:.3g}] rad/s only; a critical frequency between them can be missed."
-            )
-        elif certified:
-            lines.append(f"-- Certified over every frequency of [{lo:.3g}, {hi:.3g}] rad/s.")
-        else:
-            lines.append("-- The certified search did not close: the lower bound is the grid's.")
-        lines += [f"-- Note: {n}" for n in self.notes]
-        return "\n".join(lines)
-
-    def to_xarray(
-        self,
-        dims: tuple[str, ...] | None = None,
-        coords: dict[str, ArrayLike] | None = None,
-    ) -> object:
-        """The result as a labelled :class:`xarray.Dataset`.
-
-        Parameters
-        ----------
-        dims : tuple of str, optional
-            Names of the batch axes (e.g. the regulator parameters ``("gain",
-            "time_constant")``); ``batch_0``, ``batch_1``, … by default.
-        coords : dict of str to array_like, optional
-            Coordinate values of those axes.
-
-        Returns
-        -------
-        xarray.Dataset
-            Variables margin, lower, upper, critical_frequency (rad/s), nominal_stable,
-            certified, complementary_stable, capped_by, the destabilizing values (SI units in
-            their attributes) and per_frequency over the dimension ``omega`` (rad/s).
-        """
-        import xarray as xr
-
-        shape = np.shape(self.margin)
-        dims = tuple(dims) if dims is not None else tuple(f"batch_{i}" for i in range(len(shape)))
-        if len(dims) != len(shape):
-            raise ShapeError(f"dims {dims} do not match the batch shape {shape}")
-        units = {"m": "kg", "c": "N·s/m", "k": "N/m"}
-        data = {
-            "margin": (dims, np.asarray(self.margin, dtype=float), {"units": "1"}),
-            "lower": (dims, np.asarray(self.lower, dtype=float), {"units": "1"}),
-            "upper": (dims, np.asarray(self.upper, dtype=float), {"units": "1"}),
-            "critical_frequency": (
-                dims,
-                np.asarray(self.critical_frequency, dtype=float),
-                {"units": "rad/s"},
-            ),
-            "nominal_stable": (dims, np.broadcast_to(self.nominal_stable, shape)),
-            "certified": (dims, np.broadcast_to(self.certified, shape)),
-            "complementary_stable": (dims, np.broadcast_to(self.complementary_stable, shape)),
-            "capped_by": (dims, np.broadcast_to(np.asarray(self.capped_by, dtype=str), shape)),
-            "per_frequency": ((*dims, "omega"), np.asarray(self.per_frequency, dtype=float)),
-        }
-        for name, value in self.destabilizing.items():
-            data[name] = (dims, np.broadcast_to(value, shape), {"units": units[name[0]]})
-        coords = {**(coords or {}), "omega": ("omega", np.asarray(self.omega), {"units": "rad/s"})}
-        return xr.Dataset(
-            data,
-            coords=coords,
-            attrs={
-                "method": self.method,
-                "grid_limited": int(self.grid_limited),
-                "band": list(self.band),
-                "nominal_stability_method": self.nominal_stability_method,
-                "notes": "; ".join(self.notes),
-            },
-        )
-
-    @property
-    def complementary_stable(self) -> bool | NDArray:
-        """Margin ≥ 1 with a stable nominal loop (eq. 2.11)."""
-        out = np.asarray(self.margin) >= 1.0
-        out &= np.asarray(self.nominal_stable)
-        return bool(out) if out.ndim == 0 else out
 
 
 def _grid(omega: ArrayLike | None) -> NDArray:
@@ -303,411 +95,6 @@ def extended_grid(omega: ArrayLike) -> NDArray:
 
 # -- nominal stability -----------------------------------------------------------------------
 
-
-def nominal_stability(
-    A: ArrayLike,
-    B: ArrayLike,
-    C: ArrayLike,
-    operator: UncertainImpedance,
-    environment: UncertainImpedance,
-) -> tuple[NDArray, NDArray]:
-    """Closed-loop poles of a strictly proper two-port with the nominal impedances.
-
-    The loop u = −diag(Z_o, Z_e) V with Z = m s + c + k/s is realized with the port positions
-    ξ = ∫V of the ports with k ≠ 0; the mass term uses V̇ = C A x + C B u (D = 0), which
-    needs I + diag(m) C B invertible. A may be singular: a regulator that integrates force
-    into velocity (PI, a lead/lag with pole 0) puts eigenvalues of A at s = 0. The
-    realization's characteristic polynomial is s^{n_k} det(sI − A) f(s) / det(I + diag(m) C B)
-    with f = det(I + Y Z), and f has a pole of order P at s = 0 for generic impedances
-    (its Laurent series, docs/robust.md, "Integrating regulators"), so n_k + n_0 − P of its
-    eigenvalues at s = 0 (n_0 those of A) are fixed modes: a conserved combination of the
-    port positions and the two-port's states, or an integrator combination that no port
-    velocity sees. They are not closed-loop poles of det(I + Y Z) (seed 000, eqs. 2.3, 2.11)
-    and are removed.
-
-    Parameters
-    ----------
-    A, B, C : array_like, shapes (..., N, N), (..., N, 2), (..., 2, N)
-        Two-port realization (strictly proper; A may have eigenvalues at s = 0).
-    operator, environment : UncertainImpedance
-
-    Returns
-    -------
-    stable : ndarray of bool, shape (...)
-        All closed-loop poles in the open left half-plane, and no root of f's numerator at
-        s = 0 (the leading coefficient of f at s = 0 non-zero).
-    poles : ndarray, shape (..., N + n_k)
-        Closed-loop poles, the fixed modes at s = 0 set to NaN.
-
-    Raises
-    ------
-    SingularMatrixError
-        If I + diag(m) C B is singular (the coupled loop is not well posed).
-    ShapeError
-        If the eigenvalues to remove are not at s = 0 (the fixed modes could not be told
-        apart from the closed-loop poles).
-    UnsupportedModelError
-        If a non-zero pole of A is too close to s = 0 to separate (:class:`ZeroExpansion`).
-    """
-    stable, poles, _ = _nominal(
-        tuple(np.asarray(x, dtype=float) for x in (A, B, C)), operator, environment
-    )
-    return stable, poles
-
-
-def _nominal(
-    realization: tuple[NDArray, NDArray, NDArray],
-    operator: UncertainImpedance,
-    environment: UncertainImpedance,
-    expansion: ZeroExpansion | None = None,
-) -> tuple[NDArray, NDArray, _ZeroEnd]:
-    """:func:`nominal_stability` and the loop's expansion at s = 0 it is decided with.
-
-    ``expansion``: the two-ports sampled about s = 0 (flat batch), when known cheaper than
-    from the realization (a regulator grid on one robot, :meth:`ZeroExpansion.from_factors`).
-    """
-    A, B, C = realization
-    batch = np.broadcast_shapes(A.shape[:-2], B.shape[:-2], C.shape[:-2])
-    (mo, co, ko), (me, ce, ke) = operator.nominal, environment.nominal
-    m, c, k = np.array([mo, me]), np.array([co, ce]), np.array([ko, ke])
-    springs = np.flatnonzero(k != 0)
-    CB = C @ B
-    G = np.eye(2) + m[:, None] * CB
-    if np.any(np.linalg.cond(G) > 1e12):
-        raise SingularMatrixError("I + diag(m) C B is singular: the coupled loop is not well posed")
-    Ux = -np.linalg.solve(G, m[:, None] * (C @ A) + c[:, None] * C)
-    Uxi = -np.linalg.solve(
-        G, np.broadcast_to(np.diag(k)[:, springs], (*G.shape[:-2], 2, springs.size))
-    )
-    N, nk = A.shape[-1], springs.size
-    Acl = np.zeros((*batch, N + nk, N + nk))
-    Acl[..., :N, :N] = A + B @ Ux
-    Acl[..., :N, N:] = B @ Uxi
-    Acl[..., N:, :N] = C[..., springs, :]
-    poles = np.linalg.eigvals(Acl)
-    if expansion is None:
-        end = _ZeroEnd.from_realization(realization, operator, environment, batch)
-    else:
-        end = _ZeroEnd.from_expansion(expansion, operator, environment, batch)
-    structural = nk + end.n_zero - end.order
-    order = np.argsort(np.abs(poles), axis=-1)
-    poles = np.take_along_axis(poles, order, axis=-1)
-    drop = np.arange(N + nk) < structural[..., None]
-    scale = np.maximum(1.0, np.abs(poles).max(axis=-1, keepdims=True))
-    if np.any(structural < 0) or np.any(drop & (np.abs(poles) > 1e-6 * scale)):
-        raise ShapeError(
-            "could not identify the fixed modes at s = 0 (port positions, hidden integrators): "
-            "the eigenvalues to remove are not at s = 0"
-        )
-    poles = np.where(drop, np.nan, poles)
-    marginal = end.leading.vanishes(_vector(operator)[0], _vector(environment)[0])
-    stable = np.all(np.where(drop, -1.0, poles.real) < 0, axis=-1) & ~marginal
-    return stable, poles, end
-
-
-@dataclass(frozen=True)
-class _Multilinear:
-    """F(z_o, z_e) = constant + linear_o·z_o + linear_e·z_e + z_oᵀ bilinear z_e.
-
-    z = (k, c, m) per port, the coefficients of s⁻¹, s⁰, s¹ in Z(s) = m s + c + k/s; arrays
-    have a batch shape (...) before the parameter axes.
-    """
-
-    constant: NDArray  # (...,)
-    linear_o: NDArray  # (..., 3)
-    linear_e: NDArray  # (..., 3)
-    bilinear: NDArray  # (..., 3, 3)
-
-    def __call__(self, z_o: NDArray, z_e: NDArray) -> NDArray:
-        return (
-            self.constant
-            + self.linear_o @ z_o
-            + self.linear_e @ z_e
-            + np.einsum("a,...ab,b->...", z_o, self.bilinear, z_e)
-        )
-
-    def term(self, j: int) -> _Multilinear:
-        """The j-th form of a stack of forms (the axis before the parameter axes)."""
-        return _Multilinear(
-            self.constant[..., j],
-            self.linear_o[..., j, :],
-            self.linear_e[..., j, :],
-            self.bilinear[..., j, :, :],
-        )
-
-    def at_vertices(self, v_o: NDArray, v_e: NDArray) -> NDArray:
-        """F at every pair of points v_o[..., i, :], v_e[..., j, :]; shape (..., I, J)."""
-        return (
-            self.constant[..., None, None]
-            + np.einsum("...ia,...a->...i", v_o, self.linear_o)[..., :, None]
-            + np.einsum("...ja,...a->...j", v_e, self.linear_e)[..., None, :]
-            + np.einsum("...ia,...ab,...jb->...ij", v_o, self.bilinear, v_e)
-        )
-
-    def vanishes(self, z_o: NDArray, z_e: NDArray) -> NDArray:
-        """F = 0 to rounding (LAURENT_RTOL of the size of its terms)."""
-        size = (
-            np.abs(self.constant)
-            + np.abs(self.linear_o) @ np.abs(z_o)
-            + np.abs(self.linear_e) @ np.abs(z_e)
-            + np.einsum("a,...ab,b->...", np.abs(z_o), np.abs(self.bilinear), np.abs(z_e))
-        )
-        return np.abs(self(z_o, z_e)) <= LAURENT_RTOL * size
-
-    def first_zero(self, operator: UncertainImpedance, environment: UncertainImpedance) -> NDArray:
-        """Smallest κ > 0 with F = 0 somewhere on the κ-boxes (∞ if none).
-
-        F is affine in each of the six parameters, so its range over a box is spanned by the
-        box's vertices, and along each vertex ray z = z_n + κ σ∘z_d (σ ∈ {±1}³ per port) it is
-        quadratic in κ: the first κ at which the range reaches 0 is the smallest positive
-        root over the 64 rays.
-        """
-        (zo, do), (ze, de) = _vector(operator), _vector(environment)
-        f0 = self(zo, ze)
-        Do, De = _SIGNS * do, _SIGNS * de  # (8, 3)
-        Q = self.bilinear
-        side_o = (self.linear_o + np.einsum("...ab,b->...a", Q, ze)) @ Do.T  # (..., 8)
-        side_e = (self.linear_e + np.einsum("a,...ab->...b", zo, Q)) @ De.T
-        a1 = side_o[..., :, None] + side_e[..., None, :]
-        a2 = np.einsum("ia,...ab,jb->...ij", Do, Q, De)
-        roots = _positive_roots(a2, a1, np.broadcast_to(f0[..., None, None], a1.shape))
-        return np.minimum(*roots).min(axis=(-2, -1))
-
-
-#: Taylor terms J of s^P f at s = 0 used explicitly by :meth:`_ZeroEnd.band`.
-ZERO_END_TERMS = 24
-#: Bisection steps for the band of :meth:`_ZeroEnd.band` (relative resolution 2^−40).
-BAND_BISECTIONS = 40
-#: Safety factor on the maxima of G_μ sampled on the circle (:attr:`_ZeroEnd.bound`): the
-#: samples resolve G_μ to 2^{−M}, and its maximum between them to a few per cent.
-SAMPLING_SAFETY = 2.0
-#: The eight sign patterns σ ∈ {±1}³ of a port's vertices.
-_SIGNS = np.array([[a, b, c] for a in (-1.0, 1.0) for b in (-1.0, 1.0) for c in (-1.0, 1.0)])
-
-
-def _vector(imp: UncertainImpedance) -> tuple[NDArray, NDArray]:
-    """Nominal and deviation of z = (k, c, m), the Laurent coefficients of Z at s = 0."""
-    (mn, cn, kn), (md, cd, kd) = imp.nominal, imp.deviation
-    return np.array([kn, cn, mn]), np.array([kd, cd, md])
-
-
-@dataclass(frozen=True)
-class _ZeroEnd:
-    """f = det(I + Y Z) about s = 0 for a batch of two-ports (docs/robust.md, "ω → 0").
-
-    With the Laurent series Y_oo = Σ y^o_j s^j, Y_ee = Σ y^e_j s^j, det Y = Σ D_j s^j
-    (:class:`ZeroExpansion`; Y may have a pole at s = 0) and Z = k/s + c + m s, the
-    coefficient of s^ℓ in f = 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e is
-
-        f_ℓ = [ℓ = 0] + Σ_u y^o_{ℓ−u} z^o_u + Σ_u y^e_{ℓ−u} z^e_u + Σ_{u,v} D_{ℓ−u−v} z^o_u z^e_v,
-
-    u, v ∈ {−1, 0, 1} indexing z = (k, c, m): multilinear in the six parameters, and a form
-    vanishes identically only if every one of its coefficients does. P = −ℓ* for the lowest
-    ℓ* whose form has a non-zero coefficient on parameters that are not identically 0 on the
-    boxes (a spring or damper range (0, 0) is absent). Then s^P f = Σ_{j≥0} F_j(θ) s^j with
-    F_j = f_{ℓ*+j}: f's numerator has a root at s = 0 exactly where F_0(θ) = 0.
-
-    Attributes
-    ----------
-    n_zero : ndarray of int, shape batch
-        Eigenvalues of A at s = 0.
-    order : ndarray of int, shape batch
-        P.
-    forms : _Multilinear
-        F_0 … F_J (batch shape (*batch, J + 1)); F_0 is the leading coefficient.
-    radius : ndarray, shape batch
-        r, the circle of the expansion (rad/s).
-    bound : ndarray, shape (*batch, 16)
-        M_μ ≥ max_{|s| = r} |G_μ(s)| for the monomials μ = 1, z^o_u, z^e_v, z^o_u z^e_v (u and
-        v fastest last) of s^P f = Σ_μ μ(θ) G_μ(s): the sampled maxima (of the rounding
-        scales, ≥ the functions) times :data:`SAMPLING_SAFETY`.
-    """
-
-    n_zero: NDArray
-    order: NDArray
-    forms: _Multilinear
-    radius: NDArray
-    bound: NDArray
-
-    @classmethod
-    def from_realization(
-        cls,
-        realization: tuple[NDArray, NDArray, NDArray],
-        operator: UncertainImpedance,
-        environment: UncertainImpedance,
-        batch: tuple[int, ...],
-    ) -> _ZeroEnd:
-        """Expand the two-ports (A, B, C), broadcast to ``batch``, about s = 0."""
-        flat = [
-            np.broadcast_to(x, (*batch, *x.shape[-2:])).reshape(-1, *x.shape[-2:])
-            for x in realization
-        ]
-        return cls.from_expansion(
-            ZeroExpansion.from_realization(*flat), operator, environment, batch
-        )
-
-    @classmethod
-    def from_expansion(
-        cls,
-        ex: ZeroExpansion,
-        operator: UncertainImpedance,
-        environment: UncertainImpedance,
-        batch: tuple[int, ...],
-    ) -> _ZeroEnd:
-        """The loop about s = 0 from the two-ports' samples on their circles (flat batch)."""
-        Y = ex.Y
-        det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
-        det_scale = np.abs(Y[..., 0, 0] * Y[..., 1, 1]) + np.abs(Y[..., 0, 1] * Y[..., 1, 0])
-        lowest = -2 * int(ex.n_zero.max(initial=0)) - 4  # det Y has a pole of order ≤ 2 n_0
-        orders = np.arange(lowest, ZERO_END_TERMS + 3)
-        y_o = ex.coefficients(Y[..., 0, 0], orders)
-        y_e = ex.coefficients(Y[..., 1, 1], orders)
-        d = ex.coefficients(det, orders, det_scale)
-        active_o, active_e = (
-            np.array([v[0] != 0 or w[0] != 0, v[1] != 0 or w[1] != 0, True], dtype=float)
-            for v, w in (_vector(operator), _vector(environment))
-        )
-        u = np.array([-1, 0, 1])
-
-        def forms(ells: NDArray) -> _Multilinear:
-            # f_ℓ for orders ℓ of shape (P, L), as (P, L, ...) arrays
-            lin = ells[..., None] - u - lowest
-            bil = ells[..., None, None] - u[:, None] - u[None, :] - lowest
-            rows = np.arange(ells.shape[0]).reshape(-1, *(1,) * (ells.ndim - 1))
-            return _Multilinear(
-                constant=(ells == 0).astype(float),
-                linear_o=y_o[rows[..., None], lin] * active_o,
-                linear_e=y_e[rows[..., None], lin] * active_e,
-                bilinear=d[rows[..., None, None], bil] * (active_o[:, None] * active_e[None, :]),
-            )
-
-        P_flat = ex.n_zero.size
-        candidates = forms(np.broadcast_to(np.arange(lowest + 2, 1), (P_flat, -lowest - 1)))
-        present = (
-            (candidates.constant != 0)
-            | np.any(candidates.linear_o != 0, axis=-1)
-            | np.any(candidates.linear_e != 0, axis=-1)
-            | np.any(candidates.bilinear != 0, axis=(-2, -1))
-        )
-        first = lowest + 2 + np.argmax(present, axis=-1)  # ℓ* (ℓ = 0 is always present)
-        series = forms(first[:, None] + np.arange(ZERO_END_TERMS + 1))
-        order = -first
-        # G_μ on the circle: s^{P+u} Y_oo, s^{P+v} Y_ee, s^{P+u+v} det Y (and s^P for μ = 1),
-        # with the rounding scales (≥ the functions' moduli) so that M_μ also bounds the floors.
-        power = np.abs(ex.s[:, :, None]) ** (order[:, None, None] + np.arange(-2, 3))
-        pairs = np.add.outer(np.arange(3), np.arange(3))
-        parts = [
-            power[..., 2:3],
-            power[..., 1:4] * np.abs(Y[..., 0, 0, None]),
-            power[..., 1:4] * np.abs(Y[..., 1, 1, None]),
-            (power[..., pairs] * det_scale[..., None, None]).reshape(*det.shape, 9),
-        ]
-        bound = SAMPLING_SAFETY * np.concatenate(parts, axis=-1).max(axis=1)
-        J = ZERO_END_TERMS + 1
-        return cls(
-            n_zero=ex.n_zero.reshape(batch),
-            order=order.reshape(batch),
-            forms=_Multilinear(
-                constant=series.constant.reshape(*batch, J),
-                linear_o=series.linear_o.reshape(*batch, J, 3),
-                linear_e=series.linear_e.reshape(*batch, J, 3),
-                bilinear=series.bilinear.reshape(*batch, J, 3, 3),
-            ),
-            radius=ex.radius.reshape(batch),
-            bound=bound.reshape(*batch, 16),
-        )
-
-    @property
-    def leading(self) -> _Multilinear:
-        """F_0, the leading coefficient of f at s = 0 (batch shape)."""
-        return self.forms.term(0)
-
-    def kappa(self, operator: UncertainImpedance, environment: UncertainImpedance) -> NDArray:
-        """Smallest κ at which a real closed-loop pole crosses s = 0 (∞ if none).
-
-        f's numerator has a root at s = 0 exactly where F_0(θ) = 0, and F_0 is multilinear,
-        so the first κ with a zero of F_0 on the κ-boxes lies on a vertex ray
-        (:meth:`_Multilinear.first_zero`). This holds whether or not Y has a pole at s = 0
-        (an integrating regulator): Y(jω) → ∞ only raises P.
-        """
-        return self.leading.first_zero(operator, environment)
-
-    def band(
-        self, kappa: ArrayLike, operator: UncertainImpedance, environment: UncertainImpedance
-    ) -> NDArray:
-        """ω_L such that f ≠ 0 on jω, 0 < ω ≤ ω_L, for every pair in the κ-boxes (0 if none).
-
-        On s = jω the real part of s^P f is F_0(θ) − ω² F_2(θ) + R, with
-        R = Σ_{i≥2} (−1)^i F_{2i}(θ) ω^{2i}. Each F_j = Σ_μ μ(θ) g_{μ,j} (g_{μ,j} the Taylor
-        coefficients of G_μ), so with |μ| at most m_μ on the box, the coefficients known to
-        j = J and Cauchy's estimate |g_{μ,j}| ≤ M_μ r^{−j} beyond (q = ω/r),
-
-            |R| ≤ Σ_μ m_μ (Σ_{4 ≤ j ≤ J, even} |g_{μ,j}| ω^j + M_μ (q^{J+1} + ε)/(1 − q)),
-
-        ε = LAURENT_RTOL for the coefficients' rounding floors. F_0 − ω² F_2 is multilinear
-        for each ω and affine in ω², so while its values at the boxes' vertices keep one sign
-        at ω = 0 and ω = ω_L, min over the box and over [0, ω_L] of |F_0 − ω² F_2| is the
-        smallest of |F_0| and |F_0 − ω_L² F_2| at the vertices; no zero exists while that
-        exceeds the bound of |R| at ω_L. ω_L is the largest such frequency below r, found
-        by bisection.
-
-        Parameters
-        ----------
-        kappa : array_like, broadcastable to the batch shape
-            Box scale.
-        """
-        k = np.asarray(kappa, dtype=float)[..., None, None]
-        (zo, do), (ze, de) = _vector(operator), _vector(environment)
-        vo, ve = zo + k * _SIGNS * do, ze + k * _SIGNS * de  # (..., 8, 3)
-        F0 = self.forms.term(0).at_vertices(vo, ve)
-        F2 = self.forms.term(2).at_vertices(vo, ve)
-        mo, me = np.abs(zo) + k[..., 0] * do, np.abs(ze) + k[..., 0] * de  # (..., 3)
-        m = np.concatenate(
-            [
-                np.ones((*mo.shape[:-1], 1)),
-                mo,
-                me,
-                (mo[..., :, None] * me[..., None, :]).reshape(*mo.shape[:-1], 9),
-            ],
-            axis=-1,
-        )
-        f = self.forms
-        coeff = np.concatenate(  # |g_{μ,j}|, shape (..., J + 1, 16)
-            [
-                np.abs(f.constant)[..., None],
-                np.abs(f.linear_o),
-                np.abs(f.linear_e),
-                np.abs(f.bilinear).reshape(*f.bilinear.shape[:-2], 9),
-            ],
-            axis=-1,
-        )
-        weights = np.einsum("...jm,...m->...j", coeff, np.broadcast_to(m, (*coeff.shape[:-2], 16)))
-        high = np.arange(weights.shape[-1])
-        weights = np.where((high >= 4) & (high % 2 == 0), weights, 0.0)
-        cauchy = np.sum(self.bound * m, axis=-1)
-        r = self.radius
-        J = weights.shape[-1] - 1
-
-        def holds(w: NDArray) -> NDArray:
-            q = w / r
-            tail = np.sum(weights * w[..., None] ** high, axis=-1)
-            tail = tail + cauchy * (q ** (J + 1) + LAURENT_RTOL) / (1.0 - q)
-            at_w = F0 - (w**2)[..., None, None] * F2
-            lows, highs = np.minimum(F0, at_w), np.maximum(F0, at_w)
-            one_sign = (lows.min(axis=(-2, -1)) > 0) | (highs.max(axis=(-2, -1)) < 0)
-            least = np.minimum(np.abs(F0), np.abs(at_w)).min(axis=(-2, -1))
-            return one_sign & (least > tail)
-
-        lo = np.zeros(np.shape(F0)[:-2])
-        hi = np.broadcast_to(r, lo.shape).astype(float)
-        for _ in range(BAND_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            ok = holds(mid)
-            lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        return lo
-
-
-# -- sources ---------------------------------------------------------------------------------
 
 #: Relative size of D (against the largest |Y(jω)| on the grid) treated as rounding of D = 0.
 D_TOLERANCE = 1e-9
@@ -811,7 +198,7 @@ def _certified_search(
 ) -> tuple[CertifiedSearch, NDArray]:
     """:func:`certified_minimum` over [ω_s, ∞), the band (0, ω_L] decided at s = 0.
 
-    f has no zero on jω, 0 < ω ≤ ω_L (``low``, from :meth:`_ZeroEnd.band` at the search's
+    f has no zero on jω, 0 < ω ≤ ω_L (``low``, from :meth:`ZeroEnd.band` at the search's
     first threshold, valid for every lower one), so the interval search starts at ω_s: the
     grid's first frequency times the largest power of 10^{1/START_STEPS} that keeps
     ω_s ≤ ω_L (groups of two-ports, each searched from its own start), or the grid's first
@@ -947,180 +334,6 @@ def _frequency_response(twoport: object, omega: NDArray | None) -> FrequencyResp
     return fr
 
 
-#: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
-#: the rectangle a segment or a point, which the crossing tests treat as a sliver this thin.
-WIDTH_FLOOR = 1e-10
-
-
-def _sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> tuple:
-    floor = WIDTH_FLOOR * np.abs(center)
-    return center, np.maximum(kappa * a, floor), np.maximum(kappa * b, floor)
-
-
-def _decide(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
-    """Exact zero test for flat arrays of pairs, after the cheap disk prefilter."""
-    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
-    return zero_possible(Y[..., 0, 0], Y[..., 1, 1], det, *_sides(*ro, kappa), *_sides(*re, kappa))
-
-
-def _kappa_pairs(
-    Y: NDArray,
-    w: NDArray,
-    pt: NDArray,
-    n_pt: int,
-    operator: UncertainImpedance,
-    environment: UncertainImpedance,
-    cap: float,
-    tol: float,
-    prune: bool,
-    start: NDArray | None = None,
-) -> tuple[NDArray, NDArray]:
-    """Brackets lo ≤ κ(ω) ≤ hi for (two-port, frequency) pairs by bisection on the exact test.
-
-    Y (P, 2, 2) at frequencies w (P,) of two-ports pt (P,). With ``prune``, pairs that cannot
-    lower their two-port's running minimum (``start`` or found so far) are dropped: their lo
-    stays a valid lower bound and hi becomes NaN.
-    """
-    ro, re = operator.rectangle(w), environment.rectangle(w)
-    lo = np.zeros(w.size)
-    hi = np.full(w.size, cap)
-    best = np.full(n_pt, np.inf) if start is None else np.asarray(start, float).ravel().copy()
-    test = np.minimum(hi, best[pt] * (1.0 - tol)) if prune else hi
-    zero = _decide(Y, ro, re, test)
-    lo[~zero] = test[~zero]
-    hi[~zero] = np.where(test[~zero] < cap, np.nan, np.inf)
-    hi[zero] = test[zero]
-    active = np.flatnonzero(zero)
-    while active.size:
-        if prune:
-            np.minimum.at(best, pt[active], hi[active])
-            keep = lo[active] < best[pt[active]] * (1.0 - tol)
-            dropped = active[~keep]
-            hi[dropped] = np.where(hi[dropped] <= best[pt[dropped]], hi[dropped], np.nan)
-            active = active[keep]
-        active = active[hi[active] - lo[active] > tol * hi[active]]
-        if not active.size:
-            break
-        mid = 0.5 * (lo[active] + hi[active])
-        z = _decide(Y[active], tuple(r[active] for r in ro), tuple(r[active] for r in re), mid)
-        hi[active] = np.where(z, mid, hi[active])
-        lo[active] = np.where(z, lo[active], mid)
-    return lo, hi
-
-
-def _kappa_search(
-    Y: NDArray,
-    omega: NDArray,
-    operator: UncertainImpedance,
-    environment: UncertainImpedance,
-    cap: float,
-    tol: float,
-    prune: bool,
-) -> tuple[NDArray, NDArray]:
-    """Brackets of κ(ω) on a common grid, shape (..., n_omega)."""
-    batch = Y.shape[:-3]
-    n_pt, n_w = int(np.prod(batch)), omega.size
-    pt = np.repeat(np.arange(n_pt), n_w)
-    lo, hi = _kappa_pairs(
-        Y.reshape(n_pt * n_w, 2, 2),
-        np.tile(omega, n_pt),
-        pt,
-        n_pt,
-        operator,
-        environment,
-        cap,
-        tol,
-        prune,
-    )
-    return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
-
-
-def _refine(
-    prob: _Problem,
-    omega: NDArray,
-    hi: NDArray,
-    operator: UncertainImpedance,
-    environment: UncertainImpedance,
-    cap: float,
-    tol: float,
-) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """Zoom on each two-port's critical frequency between its grid neighbours.
-
-    Returns the refined (κ upper, κ lower at the critical frequency, ω*, Y(jω*)) per two-port.
-    """
-    batch = hi.shape[:-1]
-    n_pt = int(np.prod(batch))
-    h = np.where(np.isnan(hi), np.inf, hi).reshape(n_pt, omega.size)
-    j = np.argmin(h, axis=1)
-    k_best = h[np.arange(n_pt), j]
-    w_best = omega[j]
-    w_left = omega[np.maximum(j - 1, 0)]
-    w_right = omega[np.minimum(j + 1, omega.size - 1)]
-    k_low = k_best.copy()
-    for _ in range(REFINE_ROUNDS):
-        active = np.flatnonzero(np.isfinite(k_best) & (w_right > w_left * (1 + tol)))
-        if not active.size:
-            break
-        frac = np.linspace(0.0, 1.0, 9)[1:-1]
-        cand = w_left[active, None] * (w_right[active] / w_left[active])[:, None] ** frac
-        full = np.zeros((n_pt, cand.shape[1]))
-        full[active] = cand
-        Yc = prob.response_at(np.where(full > 0, full, 1.0).reshape(*batch, -1))
-        Yc = Yc.reshape(n_pt, -1, 2, 2)[active]
-        pt = np.repeat(active, cand.shape[1])
-        lo_c, hi_c = _kappa_pairs(
-            Yc.reshape(-1, 2, 2),
-            cand.ravel(),
-            pt,
-            n_pt,
-            operator,
-            environment,
-            cap,
-            tol,
-            True,
-            start=k_best,
-        )
-        hi_c = np.where(np.isnan(hi_c), np.inf, hi_c).reshape(active.size, -1)
-        lo_c = lo_c.reshape(active.size, -1)
-        # Candidate list per two-port: left end, the new points, right end; the old best sits
-        # between two new points or at an end and is kept unless beaten.
-        grid_w = np.concatenate([w_left[active, None], cand, w_right[active, None]], axis=1)
-        grid_k = np.concatenate(
-            [np.full((active.size, 1), np.inf), hi_c, np.full((active.size, 1), np.inf)], axis=1
-        )
-        i = np.argmin(grid_k, axis=1)
-        improved = grid_k[np.arange(active.size), i] < k_best[active]
-        a = active[improved]
-        ii = i[improved]
-        k_best[a] = grid_k[improved, ii]
-        k_low[a] = lo_c[improved, ii - 1]
-        w_best[a] = grid_w[improved, ii]
-        # New bracket: the sampled neighbours of the best point (a candidate, or the old best
-        # lying between two candidates).
-        below = np.sum(grid_w < w_best[active, None], axis=1) - 1
-        above = np.sum(grid_w <= w_best[active, None], axis=1)
-        rows = np.arange(active.size)
-        w_left[active] = grid_w[rows, np.clip(below, 0, grid_w.shape[1] - 1)]
-        w_right[active] = grid_w[rows, np.clip(above, 0, grid_w.shape[1] - 1)]
-    Ybest = prob.response_at(np.where(np.isfinite(w_best), w_best, 1.0).reshape(*batch, 1))
-    return (
-        k_best.reshape(batch),
-        k_low.reshape(batch),
-        w_best.reshape(batch),
-        Ybest.reshape(*batch, 2, 2),
-    )
-
-
-def _positive_roots(a2: NDArray, a1: NDArray, a0: NDArray) -> list[NDArray]:
-    with np.errstate(invalid="ignore", divide="ignore"):
-        disc = a1**2 - 4 * a2 * a0
-        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-        quad = np.abs(a2) > 0
-        r1 = np.where(quad, (-a1 - sq) / (2 * a2), -a0 / a1)
-        r2 = np.where(quad, (-a1 + sq) / (2 * a2), np.nan)
-    return [np.where(np.isfinite(r) & (r > 0), r, np.inf) for r in (r1, r2)]
-
-
 def _parameters(z: NDArray, omega: NDArray, imp: UncertainImpedance) -> dict[str, NDArray]:
     """Split Z(jω) into (m, c, k) with the same normalized deviation for m and k."""
     (mn, _, kn), (md, _, kd) = imp.nominal, imp.deviation
@@ -1217,7 +430,7 @@ def _infinite_frequency(
     linear_o[..., 2] = CB[..., 0, 0]
     linear_e[..., 2] = CB[..., 1, 1]
     bilinear[..., 2, 2] = CB[..., 0, 0] * CB[..., 1, 1] - CB[..., 0, 1] * CB[..., 1, 0]
-    limit = _Multilinear(np.ones(batch), linear_o, linear_e, bilinear)
+    limit = Multilinear(np.ones(batch), linear_o, linear_e, bilinear)
     return limit.first_zero(operator, environment)
 
 
@@ -1365,7 +578,9 @@ def robust_stability_margin(
         if nominal_stable is not None:
             raise ParameterError("nominal_stable is decided from the model; do not state it")
         prob = _problem(twoport, w, axis)
-        stable, _, zero_end = _nominal(prob.realization, operator, environment, _expansion(prob))
+        stable, _, zero_end = nominal_loop(
+            prob.realization, operator, environment, _expansion(prob)
+        )
     if method == "mu":
         search = "grid"
     elif search == "certified" and not prob.rational:
@@ -1388,7 +603,7 @@ def robust_stability_margin(
     n_pt = int(np.prod(batch))
     tol_b = tol / 4.0  # bisection at points, inside the certification gap
     prune = method == "exact" and batch != ()
-    lo, hi = _kappa_search(prob.Y, w, operator, environment, cap, tol_b, prune)
+    lo, hi = kappa_search(prob.Y, w, operator, environment, cap, tol_b, prune)
     hi_f = np.where(np.isnan(hi), np.inf, hi)
     k_idx = np.argmin(hi_f, axis=-1)
     upper = np.take_along_axis(hi_f, k_idx[..., None], axis=-1)[..., 0]
@@ -1419,7 +634,7 @@ def robust_stability_margin(
         ) -> tuple[NDArray, NDArray]:
             # The modal form, within its checked accuracy of the model, costs O(N) per point.
             Yq = form.at(owner, points)
-            return _kappa_pairs(
+            return kappa_brackets(
                 Yq, points, owner, best.size, operator, environment, cap, tol_b, True, start=best
             )
 
@@ -1443,7 +658,9 @@ def robust_stability_margin(
         flat_lower[idx] = cs.lower
         certified_lower = flat_lower.reshape(batch)
     elif search == "refined" and prob.response_at is not None:
-        k_ref, k_ref_low, w_ref, _ = _refine(prob, w, hi, operator, environment, cap, tol_b)
+        k_ref, k_ref_low, w_ref, _ = refine_critical(
+            prob.response_at, w, hi, operator, environment, cap, tol_b
+        )
         found = k_ref < upper
         upper = np.where(found, k_ref, upper)
         lower = np.where(found, np.minimum(lower, k_ref_low), lower)
@@ -1465,8 +682,8 @@ def robust_stability_margin(
         Yc[..., 0, 0],
         Yc[..., 1, 1],
         det,
-        *_sides(rect[0], rect[1], rect[2], upper),
-        *_sides(rect[3], rect[4], rect[5], upper),
+        *rectangle_sides(rect[0], rect[1], rect[2], upper),
+        *rectangle_sides(rect[3], rect[4], rect[5], upper),
     )
     params = {}
     for port, z, imp in (("o", zo, operator), ("e", ze, environment)):
@@ -1595,12 +812,12 @@ def complementary_stability(
             "complementary_stability needs a rational model (no delay); use "
             "robust_stability_margin, which states what it could check"
         )
-    stable, _, zero_end = _nominal(prob.realization, operator, environment, _expansion(prob))
+    stable, _, zero_end = nominal_loop(prob.realization, operator, environment, _expansion(prob))
     batch = prob.Y.shape[:-3]
     n = int(np.prod(batch))
     wi = np.tile(np.arange(w.size), n)
     ro, re = operator.rectangle(w), environment.rectangle(w)
-    zero = _decide(
+    zero = zero_exists(
         prob.Y.reshape(-1, 2, 2),
         tuple(r[wi] for r in ro),
         tuple(r[wi] for r in re),
@@ -1618,7 +835,7 @@ def complementary_stability(
             form: ModalForm | FactoredModalForm, owner: NDArray, points: NDArray, best: NDArray
         ) -> tuple[NDArray, NDArray]:
             Yq = form.at(owner, points)
-            z = _decide(
+            z = zero_exists(
                 Yq, operator.rectangle(points), environment.rectangle(points), np.ones(points.size)
             )
             return np.zeros(points.size), np.where(z, 1.0 - 1e-3, np.inf)

@@ -1,0 +1,230 @@
+"""The result of a robust-stability margin (seed 000, eq. 2.11): bounds, critical frequency,
+destabilizing values, what limited it and what the verdict covers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from compliant.errors import (
+    ShapeError,
+)
+
+__all__ = ["RobustStabilityMargin"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobustStabilityMargin:
+    """Result of :func:`robust_stability_margin`; arrays have the two-ports' batch shape.
+
+    Attributes
+    ----------
+    method : {"exact", "mu"}
+    margin : float or ndarray
+        The stability margin κ: exact method, the bracket's upper end (a destabilizing
+        parameter set exists at κ ≤ upper, none below lower on the analysed frequencies);
+        μ method, 1/sup μ_upper over the grid, a lower bound of the margin on that grid.
+        ≥ 1 means complementary stable.
+    lower, upper : float or ndarray
+        Bounds on the margin.
+    critical_frequency : float or ndarray
+        ω (rad/s) where the margin is attained (0 for a real pole through s = 0, NaN when the
+        margin is capped).
+    destabilizing : dict of str to float or ndarray
+        m_o, c_o, k_o, m_e, c_e, k_e of a destabilizing pair at the margin (NaN if capped).
+    omega : ndarray
+        Frequency grid analysed (rad/s): the requested one, extended unless ``extend`` is
+        False; refinement points are not listed.
+    per_frequency : ndarray, shape (..., n_omega)
+        Exact: κ(ω), the smallest box scale with det(I + Y Z) = 0 at jω (∞ where ≥ the cap;
+        NaN where pruned because it cannot lower the minimum). μ: 1/μ_upper(ω).
+    mu_upper, mu_lower : ndarray or None
+        μ bounds per frequency (μ method).
+    nominal_stable : bool or ndarray
+        Whether the nominal loop is stable, from its closed-loop poles.
+    nominal_stability_method : str
+        "poles" (exact closed-loop eigenvalues), "pade" (of the Padé realization of a
+        delayed loop) or "stated" (given by the caller with a frequency response).
+    capped_by : str or ndarray
+        "" when a destabilizing set bounds the margin, "mass" when a mass of the scaled box
+        reaches zero first (the loop's degree would change), "zero frequency" when a real
+        pole crosses s = 0, "infinite frequency" when roots escape through s = ∞.
+    grid_limited : bool
+        True when the verdict holds on the sampled frequencies only (a frequency response,
+        a delayed model, or ``search`` "grid"/"refined"); a :class:`GridLimitedWarning` was
+        emitted.
+    certified : bool or ndarray
+        The certified search closed: no destabilizing pair exists at any frequency of
+        ``band`` below ``lower`` (False wherever ``grid_limited``).
+    band : tuple of float
+        Frequencies the verdict covers (rad/s): (0, ∞) for the certified search when the
+        expansion at s = 0 decides the band below the search's start at every point, else
+        (ε, ∞) with ε the grid's first frequency (s = 0 and s = ∞ decided in closed form);
+        the grid's ends otherwise.
+    notes : tuple of str
+        What the analysis could not check for this input.
+    """
+
+    method: Literal["exact", "mu"]
+    margin: float | NDArray
+    lower: float | NDArray
+    upper: float | NDArray
+    critical_frequency: float | NDArray
+    destabilizing: dict[str, float | NDArray]
+    omega: NDArray
+    per_frequency: NDArray
+    mu_upper: NDArray | None
+    mu_lower: NDArray | None
+    nominal_stable: bool | NDArray
+    nominal_stability_method: str
+    capped_by: str | NDArray
+    grid_limited: bool = False
+    certified: bool | NDArray = False
+    band: tuple[float, float] = (0.0, np.inf)
+    notes: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        shape = np.shape(self.margin)
+        what = f"margin={self.margin:.6g}" if shape == () else f"batch of {shape}"
+        if self.grid_limited:
+            scope = "grid-limited"
+        elif np.all(self.certified):
+            scope = "certified over all frequencies"
+        else:
+            scope = "certified search not closed everywhere"
+        return f"RobustStabilityMargin({self.method}, {what}, {scope})"
+
+    def summary(self, index: tuple[int, ...] = ()) -> str:
+        """A report of one margin in the manner of MATLAB's ``robstab``.
+
+        Parameters
+        ----------
+        index : tuple of int
+            Which two-port of a batch (``()`` for a single one).
+
+        Returns
+        -------
+        str
+            The verdict, the margin with its bounds, the critical frequency and the
+            destabilizing values, what limited the margin, and the band the verdict holds on.
+        """
+        pick = lambda x: np.asarray(x)[index]  # noqa: E731
+        margin, lower, upper = (
+            float(pick(self.margin)),
+            float(pick(self.lower)),
+            float(pick(self.upper)),
+        )
+        stable = bool(pick(self.nominal_stable))
+        capped = str(pick(self.capped_by))
+        certified = bool(pick(self.certified))
+        w = float(pick(self.critical_frequency))
+        lines = []
+        if not stable:
+            lines.append("The nominal loop is unstable: there is no robust-stability margin.")
+        elif lower >= 1.0:
+            lines.append("The loop is robustly stable for the modelled uncertainty.")
+        elif upper < 1.0:
+            lines.append("The loop is NOT robustly stable for the modelled uncertainty.")
+        else:
+            lines.append("Robust stability is undecided: the bounds bracket 1.")
+        if stable:
+            lines.append(
+                f"-- It tolerates up to {100 * lower:.4g}% of the modelled uncertainty "
+                f"(margin {margin:.6g}, bounds [{lower:.6g}, {upper:.6g}])."
+            )
+            if capped == "":
+                values = ", ".join(
+                    f"{k} = {float(pick(v)):.4g}" for k, v in self.destabilizing.items()
+                )
+                lines.append(
+                    f"-- A destabilizing pair amounting to {100 * upper:.4g}% of the modelled "
+                    f"uncertainty puts a closed-loop pole at ±j{w:.6g} rad/s: {values}."
+                )
+            else:
+                what = {
+                    "mass": "a mass of the scaled boxes reaches zero (the loop's degree changes)",
+                    "zero frequency": "a real closed-loop pole crosses s = 0",
+                    "infinite frequency": "closed-loop roots escape through s = ∞",
+                }.get(capped, capped)
+                lines.append(f"-- The margin is limited because {what}.")
+        lo, hi = self.band
+        if self.grid_limited:
+            lines.append(
+                f"-- Grid-limited: decided on {np.size(self.omega)} frequencies in "
+                f"[{lo:.3g}, {hi:.3g}] rad/s only; a critical frequency between them can be missed."
+            )
+        elif certified:
+            lines.append(f"-- Certified over every frequency of [{lo:.3g}, {hi:.3g}] rad/s.")
+        else:
+            lines.append("-- The certified search did not close: the lower bound is the grid's.")
+        lines += [f"-- Note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+    def to_xarray(
+        self,
+        dims: tuple[str, ...] | None = None,
+        coords: dict[str, ArrayLike] | None = None,
+    ) -> object:
+        """The result as a labelled :class:`xarray.Dataset`.
+
+        Parameters
+        ----------
+        dims : tuple of str, optional
+            Names of the batch axes (e.g. the regulator parameters ``("gain",
+            "time_constant")``); ``batch_0``, ``batch_1``, … by default.
+        coords : dict of str to array_like, optional
+            Coordinate values of those axes.
+
+        Returns
+        -------
+        xarray.Dataset
+            Variables margin, lower, upper, critical_frequency (rad/s), nominal_stable,
+            certified, complementary_stable, capped_by, the destabilizing values (SI units in
+            their attributes) and per_frequency over the dimension ``omega`` (rad/s).
+        """
+        import xarray as xr
+
+        shape = np.shape(self.margin)
+        dims = tuple(dims) if dims is not None else tuple(f"batch_{i}" for i in range(len(shape)))
+        if len(dims) != len(shape):
+            raise ShapeError(f"dims {dims} do not match the batch shape {shape}")
+        units = {"m": "kg", "c": "N·s/m", "k": "N/m"}
+        data = {
+            "margin": (dims, np.asarray(self.margin, dtype=float), {"units": "1"}),
+            "lower": (dims, np.asarray(self.lower, dtype=float), {"units": "1"}),
+            "upper": (dims, np.asarray(self.upper, dtype=float), {"units": "1"}),
+            "critical_frequency": (
+                dims,
+                np.asarray(self.critical_frequency, dtype=float),
+                {"units": "rad/s"},
+            ),
+            "nominal_stable": (dims, np.broadcast_to(self.nominal_stable, shape)),
+            "certified": (dims, np.broadcast_to(self.certified, shape)),
+            "complementary_stable": (dims, np.broadcast_to(self.complementary_stable, shape)),
+            "capped_by": (dims, np.broadcast_to(np.asarray(self.capped_by, dtype=str), shape)),
+            "per_frequency": ((*dims, "omega"), np.asarray(self.per_frequency, dtype=float)),
+        }
+        for name, value in self.destabilizing.items():
+            data[name] = (dims, np.broadcast_to(value, shape), {"units": units[name[0]]})
+        coords = {**(coords or {}), "omega": ("omega", np.asarray(self.omega), {"units": "rad/s"})}
+        return xr.Dataset(
+            data,
+            coords=coords,
+            attrs={
+                "method": self.method,
+                "grid_limited": int(self.grid_limited),
+                "band": list(self.band),
+                "nominal_stability_method": self.nominal_stability_method,
+                "notes": "; ".join(self.notes),
+            },
+        )
+
+    @property
+    def complementary_stable(self) -> bool | NDArray:
+        """Margin ≥ 1 with a stable nominal loop (eq. 2.11)."""
+        out = np.asarray(self.margin) >= 1.0
+        out &= np.asarray(self.nominal_stable)
+        return bool(out) if out.ndim == 0 else out

@@ -1,0 +1,187 @@
+"""The per-frequency exact search: κ(ω), the smallest box scale with a zero of det(I + Y Z) at
+jω, bracketed by bisection on the closed-form zero test, and its refinement around the
+critical frequency (seed 000, app. 2.9.2; ``docs/robust.md``, "Exact method")."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from compliant.robust.exact import zero_possible
+from compliant.uncertainty import (
+    UncertainImpedance,
+)
+
+__all__ = ["kappa_brackets", "kappa_search", "rectangle_sides", "refine_critical", "zero_exists"]
+
+
+#: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
+REFINE_ROUNDS = 16
+
+
+#: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
+#: the rectangle a segment or a point, which the crossing tests treat as a sliver this thin.
+WIDTH_FLOOR = 1e-10
+
+
+def rectangle_sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> tuple:
+    floor = WIDTH_FLOOR * np.abs(center)
+    return center, np.maximum(kappa * a, floor), np.maximum(kappa * b, floor)
+
+
+def zero_exists(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
+    """Exact zero test for flat arrays of pairs, after the cheap disk prefilter."""
+    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+    return zero_possible(
+        Y[..., 0, 0], Y[..., 1, 1], det, *rectangle_sides(*ro, kappa), *rectangle_sides(*re, kappa)
+    )
+
+
+def kappa_brackets(
+    Y: NDArray,
+    w: NDArray,
+    pt: NDArray,
+    n_pt: int,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+    prune: bool,
+    start: NDArray | None = None,
+) -> tuple[NDArray, NDArray]:
+    """Brackets lo ≤ κ(ω) ≤ hi for (two-port, frequency) pairs by bisection on the exact test.
+
+    Y (P, 2, 2) at frequencies w (P,) of two-ports pt (P,). With ``prune``, pairs that cannot
+    lower their two-port's running minimum (``start`` or found so far) are dropped: their lo
+    stays a valid lower bound and hi becomes NaN.
+    """
+    ro, re = operator.rectangle(w), environment.rectangle(w)
+    lo = np.zeros(w.size)
+    hi = np.full(w.size, cap)
+    best = np.full(n_pt, np.inf) if start is None else np.asarray(start, float).ravel().copy()
+    test = np.minimum(hi, best[pt] * (1.0 - tol)) if prune else hi
+    zero = zero_exists(Y, ro, re, test)
+    lo[~zero] = test[~zero]
+    hi[~zero] = np.where(test[~zero] < cap, np.nan, np.inf)
+    hi[zero] = test[zero]
+    active = np.flatnonzero(zero)
+    while active.size:
+        if prune:
+            np.minimum.at(best, pt[active], hi[active])
+            keep = lo[active] < best[pt[active]] * (1.0 - tol)
+            dropped = active[~keep]
+            hi[dropped] = np.where(hi[dropped] <= best[pt[dropped]], hi[dropped], np.nan)
+            active = active[keep]
+        active = active[hi[active] - lo[active] > tol * hi[active]]
+        if not active.size:
+            break
+        mid = 0.5 * (lo[active] + hi[active])
+        z = zero_exists(Y[active], tuple(r[active] for r in ro), tuple(r[active] for r in re), mid)
+        hi[active] = np.where(z, mid, hi[active])
+        lo[active] = np.where(z, lo[active], mid)
+    return lo, hi
+
+
+def kappa_search(
+    Y: NDArray,
+    omega: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+    prune: bool,
+) -> tuple[NDArray, NDArray]:
+    """Brackets of κ(ω) on a common grid, shape (..., n_omega)."""
+    batch = Y.shape[:-3]
+    n_pt, n_w = int(np.prod(batch)), omega.size
+    pt = np.repeat(np.arange(n_pt), n_w)
+    lo, hi = kappa_brackets(
+        Y.reshape(n_pt * n_w, 2, 2),
+        np.tile(omega, n_pt),
+        pt,
+        n_pt,
+        operator,
+        environment,
+        cap,
+        tol,
+        prune,
+    )
+    return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
+
+
+def refine_critical(
+    response_at: Callable[[NDArray], NDArray],
+    omega: NDArray,
+    hi: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Zoom on each two-port's critical frequency between its grid neighbours.
+
+    Returns the refined (κ upper, κ lower at the critical frequency, ω*, Y(jω*)) per two-port.
+    """
+    batch = hi.shape[:-1]
+    n_pt = int(np.prod(batch))
+    h = np.where(np.isnan(hi), np.inf, hi).reshape(n_pt, omega.size)
+    j = np.argmin(h, axis=1)
+    k_best = h[np.arange(n_pt), j]
+    w_best = omega[j]
+    w_left = omega[np.maximum(j - 1, 0)]
+    w_right = omega[np.minimum(j + 1, omega.size - 1)]
+    k_low = k_best.copy()
+    for _ in range(REFINE_ROUNDS):
+        active = np.flatnonzero(np.isfinite(k_best) & (w_right > w_left * (1 + tol)))
+        if not active.size:
+            break
+        frac = np.linspace(0.0, 1.0, 9)[1:-1]
+        cand = w_left[active, None] * (w_right[active] / w_left[active])[:, None] ** frac
+        full = np.zeros((n_pt, cand.shape[1]))
+        full[active] = cand
+        Yc = response_at(np.where(full > 0, full, 1.0).reshape(*batch, -1))
+        Yc = Yc.reshape(n_pt, -1, 2, 2)[active]
+        pt = np.repeat(active, cand.shape[1])
+        lo_c, hi_c = kappa_brackets(
+            Yc.reshape(-1, 2, 2),
+            cand.ravel(),
+            pt,
+            n_pt,
+            operator,
+            environment,
+            cap,
+            tol,
+            True,
+            start=k_best,
+        )
+        hi_c = np.where(np.isnan(hi_c), np.inf, hi_c).reshape(active.size, -1)
+        lo_c = lo_c.reshape(active.size, -1)
+        # Candidate list per two-port: left end, the new points, right end; the old best sits
+        # between two new points or at an end and is kept unless beaten.
+        grid_w = np.concatenate([w_left[active, None], cand, w_right[active, None]], axis=1)
+        grid_k = np.concatenate(
+            [np.full((active.size, 1), np.inf), hi_c, np.full((active.size, 1), np.inf)], axis=1
+        )
+        i = np.argmin(grid_k, axis=1)
+        improved = grid_k[np.arange(active.size), i] < k_best[active]
+        a = active[improved]
+        ii = i[improved]
+        k_best[a] = grid_k[improved, ii]
+        k_low[a] = lo_c[improved, ii - 1]
+        w_best[a] = grid_w[improved, ii]
+        # New bracket: the sampled neighbours of the best point (a candidate, or the old best
+        # lying between two candidates).
+        below = np.sum(grid_w < w_best[active, None], axis=1) - 1
+        above = np.sum(grid_w <= w_best[active, None], axis=1)
+        rows = np.arange(active.size)
+        w_left[active] = grid_w[rows, np.clip(below, 0, grid_w.shape[1] - 1)]
+        w_right[active] = grid_w[rows, np.clip(above, 0, grid_w.shape[1] - 1)]
+    Ybest = response_at(np.where(np.isfinite(w_best), w_best, 1.0).reshape(*batch, 1))
+    return (
+        k_best.reshape(batch),
+        k_low.reshape(batch),
+        w_best.reshape(batch),
+        Ybest.reshape(*batch, 2, 2),
+    )

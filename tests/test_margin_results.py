@@ -53,3 +53,9 @@ def test_to_xarray_labels_the_batch_and_the_frequencies(result):
     assert float(ds.margin.sel(gain=0.05, time_constant=TAUS[j])) == result.margin[1, j]
     with pytest.raises(ShapeError, match="batch shape"):
         result.to_xarray(dims=("gain",))
+
+
+def test_results_are_read_only(result):
+    for array in (result.margin, result.per_frequency, result.destabilizing["k_e"]):
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0.0

@@ -7,6 +7,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from compliant._validation import frequency_grid
 
+#: The seed's frequency grid (seed 000, §2.5.1 and app. 2.9.2): 200 log-spaced points in
+#: [10⁻², 10²] rad/s. Read-only: every module that needs a default grid uses this one.
+DEFAULT_OMEGA = np.logspace(-2, 2, 200)
+DEFAULT_OMEGA.setflags(write=False)
+
+
+def det2(M: NDArray) -> NDArray:
+    """Determinant of 2×2 matrices stacked on the leading axes, shape (...)."""
+    return M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+
 
 def state_space_response(
     A: NDArray, B: NDArray, C: NDArray, omega: ArrayLike, D: NDArray | None = None

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._frequency import det2
 from compliant.errors import ShapeError
 
 if TYPE_CHECKING:
@@ -197,7 +198,7 @@ def characteristic_locus(
         raise ShapeError(f"Y must have shape ({w.size}, 2, 2), got {Y.shape}")
     s = 1j * w
     z_o, z_e = (m * s + c + k / s for m, c, k in (operator, environment))
-    det_y = Y[:, 0, 0] * Y[:, 1, 1] - Y[:, 0, 1] * Y[:, 1, 0]
+    det_y = det2(Y)
     return 1.0 + Y[:, 0, 0] * z_o + Y[:, 1, 1] * z_e + det_y * z_o * z_e
 
 

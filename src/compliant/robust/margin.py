@@ -17,7 +17,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from compliant._frequency import state_space_response
+from compliant._frequency import DEFAULT_OMEGA, det2, state_space_response
 from compliant._validation import frequency_grid, positive_frequencies
 from compliant.errors import (
     GridLimitedWarning,
@@ -59,8 +59,6 @@ from compliant.uncertainty import (
 
 __all__ = ["DEFAULT_OMEGA", "complementary_stability", "extended_grid", "robust_stability_margin"]
 
-#: The seed's grid: 200 log-spaced frequencies in [1e-2, 1e2] rad/s.
-DEFAULT_OMEGA = np.logspace(-2, 2, 200)
 #: Decades searched below and above the requested grid (see :func:`extended_grid`).
 EXTENSION_BELOW = 2.0
 EXTENSION_ABOVE = 3.0
@@ -429,7 +427,7 @@ def _infinite_frequency(
     bilinear = np.zeros((*batch, 3, 3))
     linear_o[..., 2] = CB[..., 0, 0]
     linear_e[..., 2] = CB[..., 1, 1]
-    bilinear[..., 2, 2] = CB[..., 0, 0] * CB[..., 1, 1] - CB[..., 0, 1] * CB[..., 1, 0]
+    bilinear[..., 2, 2] = det2(CB)
     limit = Multilinear(np.ones(batch), linear_o, linear_e, bilinear)
     return limit.first_zero(operator, environment)
 
@@ -674,7 +672,7 @@ def robust_stability_margin(
         Yc = prob.response_at(np.reshape(wc, (*batch, 1))).reshape(*batch, 2, 2)
     else:
         Yc = np.take_along_axis(prob.Y, k_idx[..., None, None, None], axis=-3)[..., 0, :, :]
-    det = Yc[..., 0, 0] * Yc[..., 1, 1] - Yc[..., 0, 1] * Yc[..., 1, 0]
+    det = det2(Yc)
     (co, ao, bo), (ce, ae, be) = operator.rectangle(wc.ravel()), environment.rectangle(wc.ravel())
     shape = np.shape(wc)
     rect = [x.reshape(shape) for x in (co, ao, bo, ce, ae, be)]

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._frequency import det2
 from compliant.errors import (
     ShapeError,
     SingularMatrixError,
@@ -275,7 +276,7 @@ class ZeroEnd:
     ) -> ZeroEnd:
         """The loop about s = 0 from the two-ports' samples on their circles (flat batch)."""
         Y = ex.Y
-        det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+        det = det2(Y)
         det_scale = np.abs(Y[..., 0, 0] * Y[..., 1, 1]) + np.abs(Y[..., 0, 1] * Y[..., 1, 0])
         lowest = -2 * int(ex.n_zero.max(initial=0)) - 4  # det Y has a pole of order ≤ 2 n_0
         orders = np.arange(lowest, ZERO_END_TERMS + 3)

@@ -86,6 +86,12 @@ class RobustStabilityMargin:
     band: tuple[float, float] = (0.0, np.inf)
     notes: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        """Freeze the arrays: a result is a record of what was computed."""
+        for value in (*vars(self).values(), *self.destabilizing.values()):
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+
     def __repr__(self) -> str:
         shape = np.shape(self.margin)
         what = f"margin={self.margin:.6g}" if shape == () else f"batch of {shape}"

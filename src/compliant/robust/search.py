@@ -9,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant._frequency import det2
 from compliant.robust.exact import zero_possible
 from compliant.uncertainty import (
     UncertainImpedance,
@@ -33,7 +34,7 @@ def rectangle_sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> 
 
 def zero_exists(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
     """Exact zero test for flat arrays of pairs, after the cheap disk prefilter."""
-    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+    det = det2(Y)
     return zero_possible(
         Y[..., 0, 0], Y[..., 1, 1], det, *rectangle_sides(*ro, kappa), *rectangle_sides(*re, kappa)
     )

@@ -18,6 +18,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._frequency import DEFAULT_OMEGA
 from compliant._validation import frequency_grid, nonnegative_integer
 from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
 from compliant.twoport.model import _laurent, _require_set_point, _settling
@@ -37,9 +38,6 @@ __all__ = [
     "transparency_cost",
     "z_width",
 ]
-
-#: The seed's frequency grid for C_β and C_T: 200 points in [10⁻², 10²] rad/s (§2.5.1).
-DEFAULT_OMEGA = np.logspace(-2, 2, 200)
 
 
 def _two_port(Y: ArrayLike) -> NDArray:

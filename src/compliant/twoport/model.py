@@ -27,6 +27,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._frequency import DEFAULT_OMEGA
 from compliant._validation import frequency_grid, nonnegative_integer, positive_frequencies
 from compliant.controllers import Regulator, as_regulator
 from compliant.errors import (
@@ -1208,7 +1209,7 @@ class TwoPort:
         """
         if _positive_or_none("threshold", threshold, "m/(N·s)") is None:
             raise ParameterError("threshold must be a positive number, got None")
-        w = np.logspace(-2, 2, 200) if omega is None else frequency_grid(omega)
+        w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
         full = self.axis_state_space(axis)
         poles = full.poles()
         if np.any(poles.real >= 0):

@@ -943,6 +943,27 @@ class TwoPort:
         k = _axis_index(axis)
         return self._state_space([k, 6 + k])
 
+    def _axis_blocks(
+        self, axis: int | str
+    ) -> tuple[NDArray, NDArray, NDArray, NDArray, tuple[NDArray, ...]]:
+        """Robot blocks of the per-axis realizations: A_m, C_m (the two ports), the torque
+        input B_t of the port forces, the desired-velocity input B_v, and the outer loop's
+        path realization (A_p, B_p, C_p, D_p)."""
+        if self.variant != "physical":
+            raise UnsupportedModelError(
+                f"realizations are available for the physical variant only, got {self.variant!r}"
+            )
+        k = _axis_index(axis)
+        ports = [k, 6 + k]
+        n = self.linearization.n
+        mech = self._mechanical_state_space()
+        Am, Bm, Cm = mech.A, mech.B, mech.C[ports]
+        Bt = Bm[:, :n] @ self._stacked_jacobian[ports].T
+        Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
+        p = self.outer_loop.path_state_space()
+        path = tuple(np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
+        return Am, Cm, Bt, Bv, path
+
     def axis_factors(self, axis: int | str) -> AxisFactors:
         """The per-axis two-port factored as Y(s) = Y₀(s) + n(s) [G_o(s), G_e(s)].
 
@@ -960,19 +981,7 @@ class TwoPort:
         -------
         AxisFactors
         """
-        if self.variant != "physical":
-            raise UnsupportedModelError(
-                f"realizations are available for the physical variant only, got {self.variant!r}"
-            )
-        k = _axis_index(axis)
-        ports = [k, 6 + k]
-        n = self.linearization.n
-        mech = self._mechanical_state_space()
-        Am, Bm, Cm = mech.A, mech.B, mech.C[ports]
-        Bt = Bm[:, :n] @ self._stacked_jacobian[ports].T
-        Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
-        p = self.outer_loop.path_state_space()
-        Ap, Bp, Cp, Dp = (np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
+        Am, Cm, Bt, Bv, (Ap, Bp, Cp, Dp) = self._axis_blocks(axis)
         nm, npth = Am.shape[0], Ap.shape[0]
         A = np.zeros((nm + npth, nm + npth))
         A[:nm, :nm], A[:nm, nm:], A[nm:, nm:] = Am, Bv @ Cp, Ap
@@ -1033,19 +1042,7 @@ class TwoPort:
         B : ndarray, shape (*batch, N, 2)
         C : ndarray, shape (*batch, 2, N)
         """
-        if self.variant != "physical":
-            raise UnsupportedModelError(
-                f"realizations are available for the physical variant only, got {self.variant!r}"
-            )
-        k = _axis_index(axis)
-        ports = [k, 6 + k]
-        n = self.linearization.n
-        mech = self._mechanical_state_space()
-        Am, Bm, Cm = mech.A, mech.B, mech.C[ports]
-        Bt = Bm[:, :n] @ self._stacked_jacobian[ports].T
-        Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
-        p = self.outer_loop.path_state_space()
-        Ap, Bp, Cp, Dp = p.A, p.B, p.C, p.D
+        Am, Cm, Bt, Bv, (Ap, Bp, Cp, Dp) = self._axis_blocks(axis)
         go = self.regulator_o.realization()
         ge = self.regulator_e.realization()
         shape = np.broadcast_shapes(go[0].shape[:-2], ge[0].shape[:-2])

@@ -13,6 +13,7 @@ from compliant.robust import (
     zero_in_rectangles,
     zero_witness,
 )
+from compliant.robust.exact import Rectangle
 from compliant.twoport import OuterLoop, TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
@@ -275,8 +276,9 @@ def test_exact_zero_test_against_sampling():
 
     yoo, yee, det, co, ce = c(), c(), c(), c(), c()
     ao, bo, ae, be = (rng.uniform(0.05, 1.5, n) for _ in range(4))
-    hit = zero_in_rectangles(yoo, yee, det, co, ao, bo, ce, ae, be)
-    found, zo, ze = zero_witness(yoo, yee, det, co, ao, bo, ce, ae, be)
+    ro, re = Rectangle(co, ao, bo), Rectangle(ce, ae, be)
+    hit = zero_in_rectangles(yoo, yee, det, ro, re)
+    found, zo, ze = zero_witness(yoo, yee, det, ro, re)
     np.testing.assert_array_equal(found, hit)
     # Every reported zero is a solution inside both rectangles.
     f = 1 + yoo * zo + yee * ze + det * zo * ze

@@ -1,11 +1,12 @@
 """Exact and μ-based robust (complementary) stability margins (seed 000, §2.4, app. 2.9.2)."""
 
-from compliant.robust.exact import zero_in_rectangles, zero_witness
+from compliant.robust.exact import Rectangle, zero_in_rectangles, zero_witness
 from compliant.robust.margin import complementary_stability, robust_stability_margin
 from compliant.robust.nominal import nominal_stability
 from compliant.robust.result import RobustStabilityMargin
 
 __all__ = [
+    "Rectangle",
     "RobustStabilityMargin",
     "complementary_stability",
     "nominal_stability",

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.robust.exact import zero_possible
+from compliant.robust.exact import Rectangle, zero_possible
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
@@ -592,7 +592,8 @@ def excluded(
         if not todo.size:
             continue
         wide = (second[0][todo], second[1][todo] + grow[todo], second[2][todo] + grow[todo])
-        zero = zero_possible(ya[todo], yb[todo], y3[todo], *(x[todo] for x in first), *wide)
+        own = Rectangle(*(x[todo] for x in first))
+        zero = zero_possible(ya[todo], yb[todo], y3[todo], own, Rectangle(*wide))
         out[todo[~zero]] = True
     return out
 

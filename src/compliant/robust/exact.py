@@ -13,10 +13,27 @@ exact up to floating-point rounding, and vectorized over any leading axes.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["disks_may_meet", "zero_in_rectangles", "zero_possible", "zero_witness"]
+__all__ = ["Rectangle", "disks_may_meet", "zero_in_rectangles", "zero_possible", "zero_witness"]
+
+
+class Rectangle(NamedTuple):
+    """An impedance's value set at jω over its box: center + [−a, a] + j[−b, b].
+
+    Attributes
+    ----------
+    center : ndarray, complex
+    a, b : ndarray
+        Real and imaginary half-widths (≥ 0).
+    """
+
+    center: NDArray
+    a: NDArray
+    b: NDArray
 
 
 def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
@@ -98,12 +115,8 @@ def zero_in_rectangles(
     y_oo: NDArray,
     y_ee: NDArray,
     det_y: NDArray,
-    center_o: NDArray,
-    a_o: NDArray,
-    b_o: NDArray,
-    center_e: NDArray,
-    a_e: NDArray,
-    b_e: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
 ) -> NDArray:
     """Whether 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e = 0 has a solution in two rectangles.
 
@@ -111,29 +124,24 @@ def zero_in_rectangles(
     ----------
     y_oo, y_ee, det_y : ndarray, complex
         Two-port entries and determinant at one frequency (any broadcastable shape).
-    center_o, a_o, b_o : ndarray
-        Operator rectangle: centre (complex) and real/imaginary half-widths (≥ 0).
-    center_e, a_e, b_e : ndarray
-        Environment rectangle.
+    operator, environment : Rectangle
+        The impedances' value sets (centre, real and imaginary half-widths ≥ 0), arrays
+        broadcasting with the entries.
 
     Returns
     -------
     ndarray of bool
         Broadcast shape of the inputs.
     """
-    return _search(y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e)[0]
+    return _search(y_oo, y_ee, det_y, operator, environment)[0]
 
 
 def zero_witness(
     y_oo: NDArray,
     y_ee: NDArray,
     det_y: NDArray,
-    center_o: NDArray,
-    a_o: NDArray,
-    b_o: NDArray,
-    center_e: NDArray,
-    a_e: NDArray,
-    b_e: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
 ) -> tuple[NDArray, NDArray, NDArray]:
     """As :func:`zero_in_rectangles`, with a solution (Z_o, Z_e) where one exists (else NaN).
 
@@ -143,21 +151,17 @@ def zero_witness(
     z_o, z_e : ndarray, complex
         Impedance values in the rectangles with f(Z_o, Z_e) = 0.
     """
-    return _search(y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e)
+    return _search(y_oo, y_ee, det_y, operator, environment)
 
 
 def _search(
     y_oo: NDArray,
     y_ee: NDArray,
     det_y: NDArray,
-    center_o: NDArray,
-    a_o: NDArray,
-    b_o: NDArray,
-    center_e: NDArray,
-    a_e: NDArray,
-    b_e: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
 ) -> tuple[NDArray, NDArray, NDArray]:
-    args = np.broadcast_arrays(y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e)
+    args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
     shape = args[0].shape
     flat = [np.ravel(x) for x in args]
     n = flat[0].size
@@ -166,7 +170,8 @@ def _search(
     z_e = np.full(n, np.nan + 0j)
     for start in range(0, n, SEARCH_BLOCK):
         sl = slice(start, start + SEARCH_BLOCK)
-        hit[sl], z_o[sl], z_e[sl] = _search_block(*(x[sl] for x in flat))
+        y = [x[sl] for x in flat]
+        hit[sl], z_o[sl], z_e[sl] = _search_block(*y[:3], Rectangle(*y[3:6]), Rectangle(*y[6:]))
     return hit.reshape(shape), z_o.reshape(shape), z_e.reshape(shape)
 
 
@@ -174,14 +179,11 @@ def _search_block(
     y_oo: NDArray,
     y_ee: NDArray,
     det_y: NDArray,
-    center_o: NDArray,
-    a_o: NDArray,
-    b_o: NDArray,
-    center_e: NDArray,
-    a_e: NDArray,
-    b_e: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
 ) -> tuple[NDArray, NDArray, NDArray]:
     """:func:`_search` on 1-D arrays: two containments, then the 16 arc-side crossings."""
+    (center_o, a_o, b_o), (center_e, a_e, b_e) = operator, environment
     nan = np.full(y_oo.shape, np.nan + 0j)
     # Containment 1: the centre of R_e maps into R_o (M(z) = −(1 + Y_ee z)/(Y_oo + det z)).
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -220,12 +222,8 @@ def disks_may_meet(
     y_oo: NDArray,
     y_ee: NDArray,
     det_y: NDArray,
-    center_o: NDArray,
-    a_o: NDArray,
-    b_o: NDArray,
-    center_e: NDArray,
-    a_e: NDArray,
-    b_e: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
 ) -> NDArray:
     """Cheap necessary condition for :func:`zero_in_rectangles`, on circumscribed disks.
 
@@ -238,6 +236,7 @@ def disks_may_meet(
     ----------
     As for :func:`zero_in_rectangles`.
     """
+    (center_o, a_o, b_o), (center_e, a_e, b_e) = operator, environment
     rho_o = np.hypot(a_o, b_o)
     rho_e = np.hypot(a_e, b_e)
     # Z_e = N(Z_o) = −(1 + Y_oo z)/(Y_ee + det z) = α + β/(z − p), p = −Y_ee/det.
@@ -262,12 +261,8 @@ def zero_possible(
     y_oo: NDArray,
     y_ee: NDArray,
     det_y: NDArray,
-    center_o: NDArray,
-    a_o: NDArray,
-    b_o: NDArray,
-    center_e: NDArray,
-    a_e: NDArray,
-    b_e: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
 ) -> NDArray:
     """:func:`zero_in_rectangles` run only where :func:`disks_may_meet` allows a zero.
 
@@ -275,9 +270,11 @@ def zero_possible(
     ----------
     As for :func:`zero_in_rectangles`.
     """
-    args = np.broadcast_arrays(y_oo, y_ee, det_y, center_o, a_o, b_o, center_e, a_e, b_e)
+    args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
     out = np.zeros(args[0].shape, dtype=bool)
-    maybe = np.flatnonzero(disks_may_meet(*args))
+    y, ro, re = args[:3], Rectangle(*args[3:6]), Rectangle(*args[6:])
+    maybe = np.flatnonzero(disks_may_meet(*y, ro, re))
     if maybe.size:
-        out.flat[maybe] = zero_in_rectangles(*(x.ravel()[maybe] for x in args))
+        pick = lambda xs: [x.ravel()[maybe] for x in xs]  # noqa: E731
+        out.flat[maybe] = zero_in_rectangles(*pick(y), Rectangle(*pick(ro)), Rectangle(*pick(re)))
     return out

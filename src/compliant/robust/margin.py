@@ -33,7 +33,7 @@ from compliant.robust.certify import (
     ModalForm,
     certified_minimum,
 )
-from compliant.robust.exact import zero_witness
+from compliant.robust.exact import Rectangle, zero_witness
 from compliant.robust.mu import (
     destabilizing_parameters,
     mu_lower_bound,
@@ -680,8 +680,8 @@ def robust_stability_margin(
         Yc[..., 0, 0],
         Yc[..., 1, 1],
         det,
-        *rectangle_sides(rect[0], rect[1], rect[2], upper),
-        *rectangle_sides(rect[3], rect[4], rect[5], upper),
+        Rectangle(*rectangle_sides(rect[0], rect[1], rect[2], upper)),
+        Rectangle(*rectangle_sides(rect[3], rect[4], rect[5], upper)),
     )
     params = {}
     for port, z, imp in (("o", zo, operator), ("e", ze, environment)):

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from compliant._frequency import det2
-from compliant.robust.exact import zero_possible
+from compliant.robust.exact import Rectangle, zero_possible
 from compliant.uncertainty import (
     UncertainImpedance,
 )
@@ -36,7 +36,11 @@ def zero_exists(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
     """Exact zero test for flat arrays of pairs, after the cheap disk prefilter."""
     det = det2(Y)
     return zero_possible(
-        Y[..., 0, 0], Y[..., 1, 1], det, *rectangle_sides(*ro, kappa), *rectangle_sides(*re, kappa)
+        Y[..., 0, 0],
+        Y[..., 1, 1],
+        det,
+        Rectangle(*rectangle_sides(*ro, kappa)),
+        Rectangle(*rectangle_sides(*re, kappa)),
     )
 
 

@@ -235,6 +235,17 @@ class Regulator(ABC):
             ratio = _polyval(num, s) / _polyval(den, s)
         return np.where(s == 0, self.dc_gain()[..., None], ratio)
 
+    def polynomials(self) -> tuple[NDArray, NDArray]:
+        """Numerator and denominator coefficients of G(s), highest power first.
+
+        Returns
+        -------
+        num : ndarray, shape (..., n_num)
+        den : ndarray, shape (..., n_den)
+            Leading axes broadcast to :attr:`batch_shape`.
+        """
+        return self._num_den()
+
     def frequency_response(self, omega: ArrayLike) -> NDArray:
         """G(jω) on a frequency grid.
 

@@ -9,7 +9,12 @@ from numpy.typing import NDArray
 
 from compliant._validation import require_nonsingular, square_matrix
 from compliant.errors import ShapeError
-from compliant.impedance import TargetImpedance, _is_spd, sort_eigenvalues, state_matrix
+from compliant.impedance import (
+    TargetImpedance,
+    is_symmetric_positive_definite,
+    sort_eigenvalues,
+    state_matrix,
+)
 
 __all__ = ["LinearEnvironment", "ideal_contact_eigenvalues", "satisfies_theorem_2"]
 
@@ -49,7 +54,7 @@ class LinearEnvironment:
 
     def is_symmetric_positive_definite(self) -> bool:
         """Whether J_e, C_e and K_e are all symmetric positive definite (Theorem 2's hypothesis)."""
-        return all(_is_spd(m) for m in (self.J_e, self.C_e, self.K_e))
+        return all(is_symmetric_positive_definite(m) for m in (self.J_e, self.C_e, self.K_e))
 
 
 def ideal_contact_eigenvalues(target: TargetImpedance, environment: LinearEnvironment) -> NDArray:

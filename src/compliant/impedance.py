@@ -39,7 +39,8 @@ def _is_symmetric(a: NDArray) -> bool:
     return bool(np.allclose(a, a.T, rtol=1e-12, atol=1e-14 * max(1.0, np.abs(a).max())))
 
 
-def _is_spd(a: NDArray) -> bool:
+def is_symmetric_positive_definite(a: NDArray) -> bool:
+    """Whether ``a`` is symmetric (to rounding) with all eigenvalues positive."""
     if not _is_symmetric(a):
         return False
     return bool(np.linalg.eigvalsh(0.5 * (a + a.T)).min() > 0.0)
@@ -329,7 +330,7 @@ class TargetImpedance:
 
     def satisfies_theorem_1(self) -> bool:
         """Theorem 1 (app. A), sufficient for stability: J, C, K symmetric positive definite."""
-        return all(_is_spd(m) for m in (self.J, self.C, self.K))
+        return all(is_symmetric_positive_definite(m) for m in (self.J, self.C, self.K))
 
     def operating_range(self, beta: float) -> NDArray:
         """Operating range ω₀ of each entry: |j_ij (jω)² + c_ij jω| < β |k_ij| (eqs. 2.3–2.4).

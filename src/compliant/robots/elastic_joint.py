@@ -118,7 +118,14 @@ def _parse_urdf(build: Callable[[], _T], text: str, origin: str) -> _T:
     return model
 
 
-def _vector(name: str, value: ArrayLike, n: int, *, positive: bool, allow_zero: bool = False):
+def joint_vector(
+    name: str, value: ArrayLike, n: int, *, positive: bool, allow_zero: bool = False
+) -> NDArray:
+    """``value`` as a read-only length-``n`` vector (a scalar is repeated), checked.
+
+    Raises :class:`ParameterError` naming ``name`` on a wrong length, non-finite entries or
+    an entry that is not positive (non-negative with ``allow_zero``) when ``positive``.
+    """
     v = np.asarray(value, dtype=float)
     if v.ndim == 0:
         v = np.full(n, float(v))
@@ -157,10 +164,10 @@ class JointControllerGains:
     def validated(self, n: int) -> JointControllerGains:
         """These gains as length-``n`` arrays, checked (raises :class:`ParameterError`)."""
         return JointControllerGains(
-            KP=_vector("KP", self.KP, n, positive=True),
-            KD=_vector("KD", self.KD, n, positive=True, allow_zero=True),
-            KT=_vector("KT", self.KT, n, positive=True, allow_zero=True),
-            KS=_vector("KS", self.KS, n, positive=True, allow_zero=True),
+            KP=joint_vector("KP", self.KP, n, positive=True),
+            KD=joint_vector("KD", self.KD, n, positive=True, allow_zero=True),
+            KT=joint_vector("KT", self.KT, n, positive=True, allow_zero=True),
+            KS=joint_vector("KS", self.KS, n, positive=True, allow_zero=True),
         )
 
 
@@ -272,13 +279,17 @@ class ElasticJointRobot:
         if self.model.nq != n:
             raise ParameterError("only models with nq == nv (revolute or prismatic joints)")
         object.__setattr__(
-            self, "stiffness", _vector("stiffness", self.stiffness, n, positive=True)
+            self, "stiffness", joint_vector("stiffness", self.stiffness, n, positive=True)
         )
         object.__setattr__(
-            self, "damping", _vector("damping", self.damping, n, positive=True, allow_zero=True)
+            self,
+            "damping",
+            joint_vector("damping", self.damping, n, positive=True, allow_zero=True),
         )
         object.__setattr__(
-            self, "rotor_inertia", _vector("rotor_inertia", self.rotor_inertia, n, positive=True)
+            self,
+            "rotor_inertia",
+            joint_vector("rotor_inertia", self.rotor_inertia, n, positive=True),
         )
         object.__setattr__(self, "gains", self.gains.validated(n))
         for port in ("operator", "end_effector", "wrist_center"):
@@ -396,7 +407,8 @@ class ElasticJointRobot:
             pin.computeGeneralizedGravityDerivatives(self.model, self.model.createData(), qa)
         )
 
-    def _frame_id(self, frame: str) -> int:
+    def frame_id(self, frame: str) -> int:
+        """Index of ``frame`` in the model (raises :class:`FrameNotFoundError` if absent)."""
         if not self.model.existFrame(frame):
             raise FrameNotFoundError(f"frame {frame!r} is not in the model")
         return self.model.getFrameId(frame)
@@ -404,7 +416,7 @@ class ElasticJointRobot:
     def frame_jacobian(self, q: ArrayLike, frame: str) -> NDArray:
         """Geometric Jacobian of ``frame``, [v; ω] = J q̇ in world axes at its origin, (6, n)."""
         qa = self.check_configuration(q)
-        fid = self._frame_id(frame)
+        fid = self.frame_id(frame)
         data = self.model.createData()
         return np.array(
             pin.computeFrameJacobian(self.model, data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
@@ -414,7 +426,7 @@ class ElasticJointRobot:
         """Position of ``frame``'s origin in the world (m), shape (3,)."""
         qa = self.check_configuration(q)
         data = self.model.createData()
-        fid = self._frame_id(frame)
+        fid = self.frame_id(frame)
         pin.framesForwardKinematics(self.model, data, qa)
         return np.array(data.oMf[fid].translation)
 
@@ -444,7 +456,7 @@ class ElasticJointRobot:
         k = (
             np.ones(self.n)
             if joint_stiffness is None
-            else _vector("joint_stiffness", joint_stiffness, self.n, positive=True)
+            else joint_vector("joint_stiffness", joint_stiffness, self.n, positive=True)
         )
         return (J / k) @ J.T
 

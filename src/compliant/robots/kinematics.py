@@ -25,7 +25,7 @@ import scipy.optimize as so
 from numpy.typing import ArrayLike, NDArray
 
 from compliant.errors import ConfigurationError, ParameterError, UnreachableTargetError
-from compliant.robots.elastic_joint import ElasticJointRobot, _vector
+from compliant.robots.elastic_joint import ElasticJointRobot, joint_vector
 
 __all__ = [
     "ComplianceConfiguration",
@@ -123,7 +123,7 @@ class ComplianceConfiguration:
 
 def _frame_id(robot: ElasticJointRobot, frame: str | None) -> int:
     name = robot.frames.end_effector if frame is None else frame
-    return robot._frame_id(name)
+    return robot.frame_id(name)
 
 
 def _rotation(rotation: ArrayLike | None) -> NDArray | None:
@@ -216,7 +216,7 @@ def wrist_center_step(
     """
     qa = _initial_guess(robot, q)
     fid = _frame_id(robot, frame)
-    wid = robot._frame_id(robot.frames.wrist_center)
+    wid = robot.frame_id(robot.frames.wrist_center)
     model = robot.model
     if model.frames[fid].parentJoint != model.frames[wid].parentJoint:
         raise ParameterError(
@@ -561,7 +561,7 @@ def find_compliance_configuration(
     k_theta = (
         np.ones(robot.n)
         if joint_stiffness is None
-        else _vector("joint_stiffness", joint_stiffness, robot.n, positive=True)
+        else joint_vector("joint_stiffness", joint_stiffness, robot.n, positive=True)
     )
     fid = _frame_id(robot, frame)
     model = robot.model

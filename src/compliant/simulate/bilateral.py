@@ -257,7 +257,7 @@ class _BilateralPlant:
         self.pending = np.zeros(self.n)
 
     # -- ports ----------------------------------------------------------------------------
-    def _ports(self, t: float, q: NDArray, v: NDArray, active: NDArray) -> dict[str, NDArray]:
+    def ports(self, t: float, q: NDArray, v: NDArray, active: NDArray) -> dict[str, NDArray]:
         """Frame Jacobians, velocities and the port forces at (t, q, v) with ``active``."""
         dyn = self.dyn
         dyn.kinematics(q)
@@ -316,7 +316,7 @@ class _BilateralPlant:
     def derivative(self, t: float, x: NDArray, hold: NDArray, active: NDArray) -> NDArray:
         q, v, th, om = self._split(x)
         n = self.n
-        ports = self._ports(t, q, v, active)
+        ports = self.ports(t, q, v, active)
         hand = ports["hand"] + (self.weight if self.operator is not None else 0.0)
         tau_ext = ports["Jo"].T @ hand + ports["Je"].T @ ports["contact"]
         ddq, ddth = self.dyn.accelerations(q, v, th, om, tau_ext, hold[:n], hold[n:])
@@ -331,7 +331,7 @@ class _BilateralPlant:
     def jacobian(self, t: float, x: NDArray, hold: NDArray, active: NDArray) -> NDArray:
         q, v, th, om = self._split(x)
         n = self.n
-        ports = self._ports(t, q, v, active)
+        ports = self.ports(t, q, v, active)
         Jo, Je = ports["Jo"], ports["Je"]
         hand = ports["hand"] + (self.weight if self.operator is not None else 0.0)
         tau_ext = Jo.T @ hand + Je.T @ ports["contact"]
@@ -371,7 +371,7 @@ class _BilateralPlant:
             F_o, F_e = x[4 * n : 4 * n + 3], x[4 * n + 3 :]
         else:
             active = self.activations(t, x, np.zeros(2 * n)) > 0
-            ports = self._ports(t, q, v, active)
+            ports = self.ports(t, q, v, active)
             hand = ports["hand"] + (self.weight if self.operator is not None else 0.0)
             tau_ext = ports["Jo"].T @ hand + ports["Je"].T @ ports["contact"]
             theta_d, g_d = self.dyn.set_point(self.q_d)
@@ -527,7 +527,7 @@ def _run_dataset(plant: _BilateralPlant, traj: Trajectory, loop: AdmittanceLoop)
     for k, x in enumerate(X):
         q, v = x[:n], x[n : 2 * n]
         active = traj.active[k]
-        ports = plant._ports(float(t[k]), q, v, active)
+        ports = plant.ports(float(t[k]), q, v, active)
         vo.append(ports["vo"])
         ve.append(ports["ve"])
         tool.append(plant.dyn.frame_position("end_effector")[2])

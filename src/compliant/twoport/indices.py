@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from compliant._frequency import DEFAULT_OMEGA
 from compliant._validation import frequency_grid, nonnegative_integer
 from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
-from compliant.twoport.model import _laurent, _require_set_point, _settling
+from compliant.twoport.model import laurent_coefficients, require_set_point, settling_poles
 
 __all__ = [
     "DEFAULT_OMEGA",
@@ -524,11 +524,11 @@ def _steady_state(system: control.LTI) -> float:
     A, B, C, D = (np.asarray(x, dtype=float) for x in (ss.A, ss.B, ss.C, ss.D))
     orders = np.arange(-A.shape[0], 1)
     if A.shape[0]:
-        coef = _laurent(A[None], B[None, :, 0], C[None, 0], orders)[0]
-        settles = bool(np.all(_settling(np.linalg.eigvals(A))))
+        coef = laurent_coefficients(A[None], B[None, :, 0], C[None, 0], orders)[0]
+        settles = bool(np.all(settling_poles(np.linalg.eigvals(A))))
     else:
         coef, settles = np.zeros(1), True
-    _require_set_point(
+    require_set_point(
         coef[None, :-1], np.array([settles]), (), "the system", "pass set_point explicitly"
     )
     return float(coef[-1] + D[0, 0])

@@ -279,7 +279,7 @@ def _step_states(A: NDArray, B: NDArray, t: NDArray) -> NDArray:
     return x
 
 
-def _laurent(
+def laurent_coefficients(
     A: NDArray, B: NDArray, C: NDArray, orders: NDArray, inverse: NDArray | None = None
 ) -> NDArray:
     """Laurent coefficients at s = 0 of y_p = C_p (sI − A_{u(p)})⁻¹ B_{u(p)} (SISO).
@@ -312,14 +312,14 @@ def _laurent(
     return np.where(below, 0.0, rows.coefficients(values, np.maximum(orders, -rows.n_zero.max())))
 
 
-def _settling(poles: NDArray) -> NDArray:
+def settling_poles(poles: NDArray) -> NDArray:
     """Whether each pole lets a step response settle: Re λ < 0, or λ at s = 0."""
     top = np.abs(poles).max(axis=-1, keepdims=True, initial=0.0)
     at_zero = np.abs(poles) <= ZERO_POLE_RTOL * top
     return at_zero | (poles.real < -ZERO_POLE_RTOL * top)
 
 
-def _require_set_point(
+def require_set_point(
     pole: NDArray, settles: NDArray, shape: tuple[int, ...], subject: str, remedy: str
 ) -> None:
     """Raise NoSetPointError where a step response has no finite steady state.
@@ -1143,13 +1143,13 @@ class TwoPort:
         reg = self.regulator_o
         shape = reg.batch_shape
         size = int(np.prod(shape))
-        q = nh + max(int(np.shape(reg._num_den()[1])[-1]) - 1, 0)  # bounds the pole order
+        q = nh + max(int(np.shape(reg.polynomials()[1])[-1]) - 1, 0)  # bounds the pole order
         orders = np.arange(-q, 1)
-        h1 = _laurent(Am[None], Bt[None], Ce[None], orders)[0]
+        h1 = laurent_coefficients(Am[None], Bt[None], Ce[None], orders)[0]
         y = np.empty((size, t.size))
         laurent = np.empty((size, orders.size))
         settles = np.empty(size, dtype=bool)
-        mech_settles = bool(np.all(_settling(np.linalg.eigvals(Ah))))
+        mech_settles = bool(np.all(settling_poles(np.linalg.eigvals(Ah))))
         for group in reg.realization_groups():
             U, r = group.A.shape[0], group.A.shape[-1]
             A = np.zeros((U, nh + r, nh + r))
@@ -1165,10 +1165,10 @@ class TwoPort:
             for c in range(r):
                 y[rows] += group.C[:, c, None] * x[inv, :, nh + c]
             out = np.concatenate([group.D[:, None] * Ch, group.C], axis=-1)  # y₂ = out · x
-            laurent[rows] = h1 + _laurent(A, B, out, orders, inv)
+            laurent[rows] = h1 + laurent_coefficients(A, B, out, orders, inv)
             regulator_poles = np.linalg.eigvals(group.A) if r else np.zeros((U, 0))
-            settles[rows] = mech_settles & np.all(_settling(regulator_poles), axis=-1)[inv]
-        _require_set_point(
+            settles[rows] = mech_settles & np.all(settling_poles(regulator_poles), axis=-1)[inv]
+        require_set_point(
             laurent[:, :-1],
             settles,
             shape,

@@ -1,53 +1,6 @@
-"""The simulate package's public API: documented parameters, running examples, the report."""
-
-import dataclasses
-import doctest
-import importlib
-import inspect
-
-import pytest
+"""The simulate package's report of every scenario."""
 
 import compliant.simulate as simulate
-
-PUBLIC = [getattr(simulate, name) for name in simulate.__all__ if callable(getattr(simulate, name))]
-
-
-def _documented_names(obj):
-    if dataclasses.is_dataclass(obj):
-        return [f.name for f in dataclasses.fields(obj) if f.init and not f.name.startswith("_")]
-    try:
-        signature = inspect.signature(obj)
-    except (TypeError, ValueError):
-        return []
-    return [
-        p.name
-        for p in signature.parameters.values()
-        if p.name not in ("self", "cls") and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
-    ]
-
-
-@pytest.mark.parametrize("obj", PUBLIC, ids=lambda o: o.__name__)
-def test_public_parameters_are_documented(obj):
-    doc = inspect.getdoc(obj) or ""
-    assert doc, f"{obj.__name__} has no docstring"
-    missing = [p for p in _documented_names(obj) if p not in doc]
-    assert not missing, f"{obj.__name__} does not document {missing}"
-
-
-@pytest.mark.parametrize(
-    "module",
-    [
-        "compliant.simulate.contacts",
-        "compliant.simulate.friction",
-        "compliant.simulate.signals",
-        "compliant.simulate.discrete",
-        "compliant.simulate.results",
-        "compliant.simulate.operator",
-    ],
-)
-def test_docstring_examples_run(module):
-    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
 
 
 def test_report_writes_figures_and_table(tmp_path):

@@ -423,7 +423,7 @@ class ElasticJointRobot:
         )
 
     def frame_position(self, q: ArrayLike, frame: str) -> NDArray:
-        """Position of ``frame``'s origin in the world (m), shape (3,)."""
+        """Position of ``frame``'s origin in the world (m), shape (3,), at configuration ``q``."""
         qa = self.check_configuration(q)
         data = self.model.createData()
         fid = self.frame_id(frame)
@@ -431,7 +431,7 @@ class ElasticJointRobot:
         return np.array(data.oMf[fid].translation)
 
     def joint_positions(self, q: ArrayLike) -> NDArray:
-        """World positions of the base and every joint origin (m), shape (n + 1, 3)."""
+        """World positions of the base and every joint origin (m) at ``q``, shape (n + 1, 3)."""
         qa = self.check_configuration(q)
         data = self.model.createData()
         pin.forwardKinematics(self.model, data, qa)

@@ -182,7 +182,8 @@ class ElasticJointDynamics:
         return self.data.oMf[self.frames[port]].translation
 
     def frame_acceleration(self, port: str, q: NDArray, v: NDArray, a: NDArray) -> NDArray:
-        """Linear (classical) acceleration of a port frame for joint acceleration a (m/s²)."""
+        """Linear (classical) acceleration of a port frame (m/s²) at positions ``q``,
+        velocities ``v`` and joint acceleration ``a``."""
         pin.forwardKinematics(self.model, self.data, q, v, a)
         self._kinematics_q = None
         return pin.getFrameClassicalAcceleration(
@@ -207,7 +208,11 @@ class ElasticJointDynamics:
     def motor_torque(
         self, q: NDArray, v: NDArray, th: NDArray, om: NDArray, theta_d: NDArray, g_d: NDArray
     ) -> tuple[NDArray, NDArray]:
-        """τ_m of the joint controller and the mask of joints not in saturation."""
+        """τ_m of the joint controller (eq. 2.40) and the mask of joints not in saturation.
+
+        ``q``, ``v`` are the link positions and velocities, ``th``, ``om`` the motor's,
+        ``theta_d`` the motor set point and ``g_d`` the gravity torque compensated there.
+        """
         tau = self.K * (th - q)
         tau_rate = self.K * (om - v)
         tm = -self.KP * (th - theta_d) - self.KD * om - self.KS * tau_rate
@@ -231,7 +236,21 @@ class ElasticJointDynamics:
         theta_d: NDArray,
         g_d: NDArray,
     ) -> tuple[NDArray, NDArray]:
-        """(q̈, θ̈) of eqs. 2.37–2.38 for the external joint torque τ_ext (N·m)."""
+        """(q̈, θ̈) of eqs. 2.37–2.38 for the external joint torque τ_ext (N·m).
+
+        Parameters
+        ----------
+        q, v : ndarray, shape (n,)
+            Link positions (rad) and velocities (rad/s).
+        th, om : ndarray, shape (n,)
+            Motor positions θ (rad) and velocities θ̇ (rad/s).
+        tau_ext : ndarray, shape (n,)
+            External joint torque (N·m), Jᵀ of the port forces.
+        theta_d : ndarray, shape (n,)
+            Motor set point of the joint controller (rad).
+        g_d : ndarray, shape (n,)
+            Gravity torque compensated at the set point (N·m, eq. 2.42).
+        """
         spring = self.K * (th - q) + self.D1 * (om - v)
         friction, side = self.options.friction, self.options.friction_side
         link = spring + tau_ext

@@ -126,13 +126,17 @@ class HybridSystem(Protocol):
         """ẋ = f(t, x, hold) with the contacts in ``active`` transmitting force."""
 
     def jacobian(self, t: float, x: NDArray, hold: NDArray, active: NDArray) -> NDArray:
-        """A = ∂f/∂x (terms that are small and slowly varying may be left out)."""
+        """A = ∂f/∂x at (t, x) for the held values ``hold`` and contacts ``active`` (terms
+        that are small and slowly varying may be left out)."""
 
     def activations(self, t: float, x: NDArray, hold: NDArray) -> NDArray:
-        """Activation a_i(x) of each contact, shape (n_contacts,); active where > 0."""
+        """Activation a_i(x) of each contact, shape (n_contacts,); active where > 0.
+
+        ``hold`` is the controller's held output (a contact law may depend on it).
+        """
 
     def stop_reason(self, t: float, x: NDArray) -> str:
-        """A non-empty reason to end the run early (a safety limit), else ""."""
+        """A non-empty reason to end the run early (a safety limit at state ``x``), else ""."""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -66,3 +66,20 @@ def test_unstable_joint_loops_agrees_with_routh_hurwitz():
         )
         assert (i not in flagged) == hurwitz, i
     assert 0 < len(flagged) < 200
+
+
+def test_the_pinocchio_data_is_reused_and_not_pickled(robot):
+    import pickle
+
+    q = KUKA_LWR4_POSES["fig_2_13"]
+    first = robot.data
+    robot.mass_matrix(q)
+    robot.frame_jacobian(q, robot.frames.end_effector)
+    assert robot.data is first
+    # Results do not depend on the order of queries through the shared Data.
+    p1 = robot.frame_position(q, robot.frames.end_effector)
+    robot.frame_position(np.zeros(7), robot.frames.end_effector)
+    np.testing.assert_array_equal(robot.frame_position(q, robot.frames.end_effector), p1)
+    copy = pickle.loads(pickle.dumps(robot))
+    assert "_pin_data" not in copy.__dict__
+    np.testing.assert_allclose(copy.mass_matrix(q), robot.mass_matrix(q), rtol=0, atol=0)

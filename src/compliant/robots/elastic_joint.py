@@ -363,6 +363,27 @@ class ElasticJointRobot:
         return self.model.nv
 
     @property
+    def data(self) -> pin.Data:
+        """The pinocchio ``Data`` of the model, created once and reused by every query.
+
+        Each query recomputes what it reads from the configuration it is given, so no result
+        depends on an earlier query. It is not pickled (a copy of the robot builds its own).
+        """
+        data = self.__dict__.get("_pin_data")
+        if data is None:
+            data = self.model.createData()
+            object.__setattr__(self, "_pin_data", data)
+        return data
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("_pin_data", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
+    @property
     def joint_limits(self) -> tuple[NDArray, NDArray]:
         """Lower and upper joint position limits (rad)."""
         return np.array(self.model.lowerPositionLimit), np.array(self.model.upperPositionLimit)
@@ -392,20 +413,18 @@ class ElasticJointRobot:
     def mass_matrix(self, q: ArrayLike) -> NDArray:
         """Link inertia matrix M(q) (kg·m²), symmetric, shape (n, n)."""
         qa = self.check_configuration(q)
-        M = pin.crba(self.model, self.model.createData(), qa)
+        M = pin.crba(self.model, self.data, qa)
         return np.triu(M) + np.triu(M, 1).T
 
     def gravity(self, q: ArrayLike) -> NDArray:
         """Gravity torque g(q) (N·m), shape (n,)."""
         qa = self.check_configuration(q)
-        return np.array(pin.computeGeneralizedGravity(self.model, self.model.createData(), qa))
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, qa))
 
     def gravity_stiffness(self, q: ArrayLike) -> NDArray:
         """∂g/∂q at q (N·m/rad), shape (n, n)."""
         qa = self.check_configuration(q)
-        return np.array(
-            pin.computeGeneralizedGravityDerivatives(self.model, self.model.createData(), qa)
-        )
+        return np.array(pin.computeGeneralizedGravityDerivatives(self.model, self.data, qa))
 
     def frame_id(self, frame: str) -> int:
         """Index of ``frame`` in the model (raises :class:`FrameNotFoundError` if absent)."""
@@ -417,7 +436,7 @@ class ElasticJointRobot:
         """Geometric Jacobian of ``frame``, [v; ω] = J q̇ in world axes at its origin, (6, n)."""
         qa = self.check_configuration(q)
         fid = self.frame_id(frame)
-        data = self.model.createData()
+        data = self.data
         return np.array(
             pin.computeFrameJacobian(self.model, data, qa, fid, pin.LOCAL_WORLD_ALIGNED)
         )
@@ -425,7 +444,7 @@ class ElasticJointRobot:
     def frame_position(self, q: ArrayLike, frame: str) -> NDArray:
         """Position of ``frame``'s origin in the world (m), shape (3,), at configuration ``q``."""
         qa = self.check_configuration(q)
-        data = self.model.createData()
+        data = self.data
         fid = self.frame_id(frame)
         pin.framesForwardKinematics(self.model, data, qa)
         return np.array(data.oMf[fid].translation)
@@ -433,7 +452,7 @@ class ElasticJointRobot:
     def joint_positions(self, q: ArrayLike) -> NDArray:
         """World positions of the base and every joint origin (m) at ``q``, shape (n + 1, 3)."""
         qa = self.check_configuration(q)
-        data = self.model.createData()
+        data = self.data
         pin.forwardKinematics(self.model, data, qa)
         return np.array([data.oMi[i].translation for i in range(self.model.njoints)])
 

@@ -229,7 +229,7 @@ def wrist_center_step(
         raise ParameterError(f"error must have {rows} finite entries, got shape {e.shape}")
     if not (np.isfinite(damping) and damping >= 0):
         raise ParameterError(f"damping must be a non-negative number, got {damping!r}")
-    data = model.createData()
+    data = robot.data
     pin.computeJointJacobians(model, data, qa)
     pin.updateFramePlacements(model, data)
     J_w = pin.getFrameJacobian(model, data, wid, pin.LOCAL_WORLD_ALIGNED)
@@ -316,7 +316,7 @@ def solve_ik(
             f"tol, max_step and max_iter must be positive, got {tol!r}, {max_step!r}, {max_iter!r}"
         )
     fid = _frame_id(robot, frame)
-    data = robot.model.createData()
+    data = robot.data
     orientation = R_star is not None
     for iteration in range(max_iter + 1):
         e_p, e_r = _pose_error(_placement(robot, data, q, fid), p_star, R_star)
@@ -436,7 +436,7 @@ def solve_ik_path(
     q_init = _initial_guess(robot, q0)
     if start_index is None:
         fid = _frame_id(robot, frame)
-        p0 = _placement(robot, robot.model.createData(), q_init, fid).translation
+        p0 = _placement(robot, robot.data, q_init, fid).translation
         start_index = int(np.argmin(np.linalg.norm(P - p0, axis=1)))
     if not (0 <= start_index < n_points):
         raise ParameterError(f"start_index must be in [0, {n_points - 1}], got {start_index}")
@@ -565,7 +565,7 @@ def find_compliance_configuration(
     )
     fid = _frame_id(robot, frame)
     model = robot.model
-    data = model.createData()
+    data = robot.data
     lo, hi = robot.joint_limits
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
 

@@ -59,3 +59,26 @@ def test_results_are_read_only(result):
     for array in (result.margin, result.per_frequency, result.destabilizing["k_e"]):
         with pytest.raises(ValueError, match="read-only"):
             array[...] = 0.0
+
+
+def test_any_two_port_with_the_protocol_is_analysed_like_a_two_port(result):
+    from compliant.twoport import AxisTwoPort
+
+    grid = Admittance(gain=GAINS[:, None], time_constant=TAUS[None, :])
+    inner = TwoPort.from_robot(kuka_lwr4(), KUKA_LWR4_POSES["fig_2_13"], regulator_o=grid)
+
+    class Wrapped:  # not a TwoPort: only the members of the protocol
+        delay = property(lambda self: inner.delay)
+        axis_response = staticmethod(inner.axis_response)
+        axis_response_at = staticmethod(inner.axis_response_at)
+        axis_realization = staticmethod(inner.axis_realization)
+        axis_factors = staticmethod(inner.axis_factors)
+        axis_factor_response = staticmethod(inner.axis_factor_response)
+
+    wrapped = Wrapped()
+    assert isinstance(wrapped, AxisTwoPort) and not isinstance(wrapped, TwoPort)
+    res = robust_stability_margin(
+        wrapped, UncertainImpedance.human(), UncertainImpedance.stiff_environment(), axis="z"
+    )
+    np.testing.assert_array_equal(res.margin, result.margin)
+    np.testing.assert_array_equal(res.certified, result.certified)

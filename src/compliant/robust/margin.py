@@ -49,7 +49,7 @@ from compliant.robust.search import (
     refine_critical,
     zero_exists,
 )
-from compliant.twoport.model import TwoPort, ZeroExpansion
+from compliant.twoport.model import AxisTwoPort, ZeroExpansion
 from compliant.uncertainty import (
     PARAMETER_NAMES,
     UncertainImpedance,
@@ -141,7 +141,7 @@ def _lti_realization(sys: control.LTI) -> control.StateSpace:
 
 
 def _factored_form(
-    twoport: TwoPort, axis: int | str, omega: NDArray, index: NDArray
+    twoport: AxisTwoPort, axis: int | str, omega: NDArray, index: NDArray
 ) -> FactoredModalForm:
     """Modal form of the two-ports ``index`` of a TwoPort: one shared robot part, checked."""
     f = twoport.axis_factors(axis)
@@ -152,7 +152,7 @@ def _factored_form(
     return FactoredModalForm.from_factors(f.A, f.B, f.C, regulators, omega, H, responses)
 
 
-def _factored_expansion(twoport: TwoPort, axis: int | str) -> ZeroExpansion:
+def _factored_expansion(twoport: AxisTwoPort, axis: int | str) -> ZeroExpansion:
     """The TwoPort's two-ports about s = 0 from the shared robot part and the regulators."""
     f = twoport.axis_factors(axis)
     flat = lambda x: x.reshape(-1, *x.shape[-2:])  # noqa: E731
@@ -264,7 +264,7 @@ def _certified_search(
 
 
 def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Problem:
-    if isinstance(twoport, TwoPort):
+    if isinstance(twoport, AxisTwoPort):
         if axis is None:
             raise ParameterError(
                 "a TwoPort is reduced to one Cartesian axis: pass axis= ('x', 'y', 'z', "
@@ -274,7 +274,7 @@ def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Proble
         def response_at(w: NDArray) -> NDArray:
             return twoport.axis_response_at(w, axis)
 
-        delayed = twoport.outer_loop.delay > 0
+        delayed = twoport.delay > 0
         return _Problem(
             twoport.axis_response(omega, axis),
             omega,
@@ -472,7 +472,11 @@ CAP_GAP = 1e-3
 
 
 def robust_stability_margin(
-    twoport: TwoPort | control.LTI | FrequencyResponse | control.FrequencyResponseData | ArrayLike,
+    twoport: AxisTwoPort
+    | control.LTI
+    | FrequencyResponse
+    | control.FrequencyResponseData
+    | ArrayLike,
     operator: UncertainImpedance,
     environment: UncertainImpedance,
     omega: ArrayLike | None = None,
@@ -489,7 +493,8 @@ def robust_stability_margin(
 
     Parameters
     ----------
-    twoport : TwoPort, python-control 2x2 LTI, FrequencyResponse or FrequencyResponseData
+    twoport : TwoPort (or any AxisTwoPort), python-control 2x2 LTI, FrequencyResponse or
+        FrequencyResponseData
         The per-axis two-port (eq. 2.3). A :class:`TwoPort` (with ``axis``) may hold a whole
         regulator grid. A transfer function is realized entry by entry. A frequency
         response (also an array of shape (..., n_omega, 2, 2) with its ``omega``) needs
@@ -552,7 +557,7 @@ def robust_stability_margin(
         raise ParameterError(f"search must be one of {SEARCHES}, got {search!r}")
     if not (isinstance(tol, float | int) and np.isfinite(tol) and 0 < tol < 0.1):
         raise ParameterError(f"tol must lie in (0, 0.1), got {tol!r}")
-    axis_used = axis if isinstance(twoport, TwoPort) else None
+    axis_used = axis if isinstance(twoport, AxisTwoPort) else None
     operator = _check_impedance("operator", operator, axis_used)
     environment = _check_impedance("environment", environment, axis_used)
     fr = _frequency_response(twoport, omega)
@@ -770,7 +775,7 @@ def robust_stability_margin(
 
 
 def complementary_stability(
-    twoport: TwoPort | control.LTI,
+    twoport: AxisTwoPort | control.LTI,
     operator: UncertainImpedance,
     environment: UncertainImpedance,
     omega: ArrayLike | None = None,
@@ -799,7 +804,7 @@ def complementary_stability(
     extend : bool
         Start from the extended grid, as :func:`robust_stability_margin` does.
     """
-    axis_used = axis if isinstance(twoport, TwoPort) else None
+    axis_used = axis if isinstance(twoport, AxisTwoPort) else None
     operator = _check_impedance("operator", operator, axis_used)
     environment = _check_impedance("environment", environment, axis_used)
     w = _grid(omega)

@@ -15,11 +15,21 @@ from compliant.twoport.indices import (
     transparency_cost,
     z_width,
 )
-from compliant.twoport.model import AXES, OuterLoop, ReducedModel, TwoPort, TwoPortBasis
+from compliant.twoport.model import (
+    AXES,
+    AxisFactors,
+    AxisTwoPort,
+    OuterLoop,
+    ReducedModel,
+    TwoPort,
+    TwoPortBasis,
+)
 
 __all__ = [
     "AXES",
     "DEFAULT_OMEGA",
+    "AxisFactors",
+    "AxisTwoPort",
     "OuterLoop",
     "ReducedModel",
     "TwoPort",

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import Literal, Protocol, runtime_checkable
 
 import control
 import numpy as np
@@ -581,6 +581,43 @@ class ReducedModel:
     max_relative_error: float
 
 
+@runtime_checkable
+class AxisTwoPort(Protocol):
+    """What the robust-stability margin needs of a multi-axis two-port (implemented by
+    :class:`TwoPort`): per-axis responses, a realization, and its factored form.
+
+    Any object with these members can be analysed by
+    :func:`~compliant.robust.robust_stability_margin` with ``axis=``.
+    """
+
+    @property
+    def delay(self) -> float:
+        """Pure delay of the regulator path (s); a delayed loop is not rational."""
+        ...
+
+    def axis_response(self, omega: ArrayLike, axis: int | str) -> NDArray:
+        """The 2×2 two-port of ``axis`` on the grid ``omega``, shape (*batch, n_ω, 2, 2)."""
+        ...
+
+    def axis_response_at(self, omega: ArrayLike, axis: int | str) -> NDArray:
+        """The 2×2 two-port of ``axis`` at frequencies ``omega`` of their own per batch point."""
+        ...
+
+    def axis_realization(self, axis: int | str) -> tuple[NDArray, NDArray, NDArray]:
+        """Batched strictly proper realization (A, B, C) of the two-port of ``axis``."""
+        ...
+
+    def axis_factors(self, axis: int | str) -> AxisFactors:
+        """The two-port of ``axis`` as Y₀ + n gᵀ (:class:`AxisFactors`)."""
+        ...
+
+    def axis_factor_response(
+        self, omega: ArrayLike, axis: int | str
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        """H = [Y₀ | n] and the regulators g_o, g_e of ``axis`` on the grid ``omega``."""
+        ...
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class TwoPort:
     """The 12×12 force-to-velocity two-port of one robot (seed 000, eq. 2.3, app. 2.9.1).
@@ -649,6 +686,11 @@ class TwoPort:
                 f"regulator parameter grids do not broadcast: {self.regulator_o.batch_shape} "
                 f"and {self.regulator_e.batch_shape}"
             ) from None
+
+    @property
+    def delay(self) -> float:
+        """Pure delay of the regulator path (s), from the outer loop."""
+        return self.outer_loop.delay
 
     @classmethod
     def from_robot(

@@ -82,3 +82,16 @@ def test_any_two_port_with_the_protocol_is_analysed_like_a_two_port(result):
     )
     np.testing.assert_array_equal(res.margin, result.margin)
     np.testing.assert_array_equal(res.certified, result.certified)
+
+
+def test_capped_by_is_an_enum_for_one_two_port_and_its_values_for_a_batch(result):
+    from compliant.robust import CappedBy
+
+    assert set(np.unique(result.capped_by)) <= {str(c) for c in CappedBy}
+    i = tuple(np.argwhere(result.capped_by == CappedBy.MASS)[0])
+    grid = Admittance(gain=GAINS[i[0]], time_constant=TAUS[i[1]])
+    tp = TwoPort.from_robot(kuka_lwr4(), KUKA_LWR4_POSES["fig_2_13"], regulator_o=grid)
+    one = robust_stability_margin(
+        tp, UncertainImpedance.human(), UncertainImpedance.stiff_environment(), axis="z"
+    )
+    assert one.capped_by is CappedBy.MASS

@@ -3,9 +3,10 @@
 from compliant.robust.exact import Rectangle, zero_in_rectangles, zero_witness
 from compliant.robust.margin import complementary_stability, robust_stability_margin
 from compliant.robust.nominal import nominal_stability
-from compliant.robust.result import RobustStabilityMargin
+from compliant.robust.result import CappedBy, RobustStabilityMargin
 
 __all__ = [
+    "CappedBy",
     "Rectangle",
     "RobustStabilityMargin",
     "complementary_stability",

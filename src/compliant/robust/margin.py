@@ -41,7 +41,7 @@ from compliant.robust.mu import (
     mu_upper_bound,
 )
 from compliant.robust.nominal import Multilinear, nominal_loop
-from compliant.robust.result import RobustStabilityMargin
+from compliant.robust.result import CappedBy, RobustStabilityMargin
 from compliant.robust.search import (
     kappa_brackets,
     kappa_search,
@@ -341,6 +341,11 @@ def _parameters(z: NDArray, omega: NDArray, imp: UncertainImpedance) -> dict[str
     return {"m": mn + t * md, "c": z.real, "k": kn - t * kd}
 
 
+def _capped(x: NDArray) -> CappedBy | NDArray:
+    """``capped_by``: a :class:`CappedBy` for one two-port, an array of its values for a batch."""
+    return CappedBy(str(x)) if np.ndim(x) == 0 else np.asarray(x, dtype=str)
+
+
 def _scalar(x: NDArray) -> float | NDArray:
     x = np.asarray(x)
     return x.item() if x.ndim == 0 else x
@@ -442,13 +447,17 @@ def _limit(
     """
     capped = np.where(
         np.minimum(kappa0, kappa_inf) < np.minimum(upper, cap),
-        np.where(kappa0 <= kappa_inf, "zero frequency", "infinite frequency"),
-        np.where(upper >= cap, "mass", ""),
+        np.where(kappa0 <= kappa_inf, CappedBy.ZERO_FREQUENCY, CappedBy.INFINITE_FREQUENCY),
+        np.where(upper >= cap, CappedBy.MASS, CappedBy.CROSSING),
     )
     w_crit = np.where(
-        capped == "",
+        capped == CappedBy.CROSSING,
         w_star,
-        np.where(capped == "zero frequency", 0.0, np.where(capped == "mass", np.nan, np.inf)),
+        np.where(
+            capped == CappedBy.ZERO_FREQUENCY,
+            0.0,
+            np.where(capped == CappedBy.MASS, np.nan, np.inf),
+        ),
     )
     return capped, w_crit
 
@@ -761,7 +770,7 @@ def robust_stability_margin(
         mu_lower=mu_low,
         nominal_stable=_scalar(stable),
         nominal_stability_method=prob.stability_method,
-        capped_by=_scalar(np.where(unstable, "unstable nominal", capped)),
+        capped_by=_capped(np.where(unstable, CappedBy.UNSTABLE_NOMINAL, capped)),
         grid_limited=grid_limited,
         certified=_scalar(certified),
         band=band,

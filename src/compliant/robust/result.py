@@ -4,6 +4,7 @@ destabilizing values, what limited it and what the verdict covers."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Literal
 
 import numpy as np
@@ -13,7 +14,25 @@ from compliant.errors import (
     ShapeError,
 )
 
-__all__ = ["RobustStabilityMargin"]
+__all__ = ["CappedBy", "RobustStabilityMargin"]
+
+
+class CappedBy(StrEnum):
+    """What bounds a margin (:attr:`RobustStabilityMargin.capped_by`).
+
+    Members compare equal to their values, so arrays of ``capped_by`` hold these strings.
+    """
+
+    #: A destabilizing operator and environment at ``critical_frequency``.
+    CROSSING = ""
+    #: A mass of the scaled boxes reaches zero first (the loop's degree would change).
+    MASS = "mass"
+    #: A real closed-loop pole crosses s = 0.
+    ZERO_FREQUENCY = "zero frequency"
+    #: Closed-loop roots escape through s = ∞.
+    INFINITE_FREQUENCY = "infinite frequency"
+    #: The nominal loop is unstable: there is no margin.
+    UNSTABLE_NOMINAL = "unstable nominal"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,7 +67,7 @@ class RobustStabilityMargin:
     nominal_stability_method : str
         "poles" (exact closed-loop eigenvalues), "pade" (of the Padé realization of a
         delayed loop) or "stated" (given by the caller with a frequency response).
-    capped_by : str or ndarray
+    capped_by : CappedBy, or ndarray of its values
         "" when a destabilizing set bounds the margin, "mass" when a mass of the scaled box
         reaches zero first (the loop's degree would change), "zero frequency" when a real
         pole crosses s = 0, "infinite frequency" when roots escape through s = ∞.
@@ -151,9 +170,10 @@ class RobustStabilityMargin:
                 )
             else:
                 what = {
-                    "mass": "a mass of the scaled boxes reaches zero (the loop's degree changes)",
-                    "zero frequency": "a real closed-loop pole crosses s = 0",
-                    "infinite frequency": "closed-loop roots escape through s = ∞",
+                    CappedBy.MASS: "a mass of the scaled boxes reaches zero (the loop's degree "
+                    "changes)",
+                    CappedBy.ZERO_FREQUENCY: "a real closed-loop pole crosses s = 0",
+                    CappedBy.INFINITE_FREQUENCY: "closed-loop roots escape through s = ∞",
                 }.get(capped, capped)
                 lines.append(f"-- The margin is limited because {what}.")
         lo, hi = self.band

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
 from compliant.robots import ElasticJointRobot
 from compliant.robust import robust_stability_margin
+from compliant.robust.result import CappedBy
 from compliant.study.spec import RobotSpec, StudySpec
 from compliant.study.units import Unit
 from compliant.twoport import TwoPort, amplification_cost, itae, transparency_cost
@@ -25,7 +26,7 @@ __all__ = ["CAPPED_BY", "RESULT_FIELDS", "evaluate_unit"]
 
 #: What bounds a margin (``capped_by`` of :class:`~compliant.robust.RobustStabilityMargin`),
 #: by its code in the results.
-CAPPED_BY = ("", "mass", "zero frequency", "infinite frequency", "unstable nominal")
+CAPPED_BY = tuple(str(c) for c in CappedBy)
 #: The arrays :func:`evaluate_unit` returns, one entry per parameter set.
 RESULT_FIELDS = (
     "nominal_stable",

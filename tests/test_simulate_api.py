@@ -1,10 +1,18 @@
 """The simulate package's report of every scenario."""
 
+import io
+
 import compliant.simulate as simulate
 
 
 def test_report_writes_figures_and_table(tmp_path):
-    path = simulate.write_simulation_report(tmp_path, gains=(0.017,), surfaces=("rubber",))
+    stream = io.StringIO()
+    path = simulate.write_simulation_report(
+        tmp_path, gains=(0.017,), surfaces=("rubber",), progress=stream
+    )
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 10 and lines[-1].startswith("simulation: 5/5 one-axis table")
+    assert "done in" in lines[1] and "elapsed" in lines[-1]
     text = path.read_text(encoding="utf-8")
     assert "| 0.017 | rubber | settled |" in text
     assert "region 2 | 30.00 | 29.99" in text

@@ -20,13 +20,13 @@ from compliant.errors import CompliantError, ParameterError
 def _reproduce_kazerooni(out: Path) -> list[Path]:
     from compliant.reproduce.kazerooni import write_kazerooni_report
 
-    return write_kazerooni_report(out / "kazerooni")
+    return write_kazerooni_report(out / "kazerooni", progress=sys.stderr)
 
 
 def _reproduce_amplification(out: Path) -> list[Path]:
     from compliant.reproduce.amplification import write_amplification_report
 
-    return write_amplification_report(out / "amplification")
+    return write_amplification_report(out / "amplification", progress=sys.stderr)
 
 
 #: Reproductions available to ``compliant reproduce NAME``.
@@ -165,7 +165,7 @@ def _simulate(args: argparse.Namespace) -> None:
     if args.scenario == "report":
         from compliant.simulate import write_simulation_report
 
-        print(write_simulation_report(args.out / "simulation"))
+        print(write_simulation_report(args.out / "simulation", progress=sys.stderr))
         return
     from compliant.simulate import classify, impact_test
     from compliant.simulate.impacts import SURFACES

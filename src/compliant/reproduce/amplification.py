@@ -15,12 +15,14 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 from numpy.typing import NDArray
 
 from compliant.controllers import Admittance
 from compliant.errors import GridLimitedWarning
+from compliant.progress import Stages
 from compliant.robots import KUKA_LWR4_POSES, ElasticJointRobot, kuka_lwr4, kuka_lwr4_trajectory
 from compliant.robots.kuka_lwr4 import load_kuka_lwr4_data
 from compliant.robust import RobustStabilityMargin, robust_stability_margin
@@ -787,8 +789,10 @@ def _mu_lines(study: AmplificationStudy) -> list[str]:
     ]
 
 
-def write_amplification_report(out_dir: str | Path) -> list[Path]:
+def write_amplification_report(out_dir: str | Path, progress: TextIO | None = None) -> list[Path]:
     """Write the seed-000 figures and ``summary.md`` into ``out_dir``.
+
+    ``progress``: a text stream for the stages as they run (none by default).
 
     Returns
     -------
@@ -799,10 +803,14 @@ def write_amplification_report(out_dir: str | Path) -> list[Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    study = amplification_study()
-    figures = amplification_figures(
-        study, kuka_lwr4_trajectory(), GAIN_GRID, TIME_CONSTANT_GRID, out
-    )
+    stages = Stages("amplification", 3, progress)
+    with stages.stage("model, margin map (2,500 two-ports, certified), μ example and costs"):
+        study = amplification_study()
+    with stages.stage("figures"):
+        figures = amplification_figures(
+            study, kuka_lwr4_trajectory(), GAIN_GRID, TIME_CONSTANT_GRID, out
+        )
     summary = out / "summary.md"
-    summary.write_text(_summary(study, figures), encoding="utf-8")
+    with stages.stage("summary"):
+        summary.write_text(_summary(study, figures), encoding="utf-8")
     return [*figures, summary]

@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 import scipy.optimize
@@ -45,6 +46,7 @@ from compliant.design.robustness import BendingModeBound
 from compliant.design.zeros import entry_zeros
 from compliant.impedance import TargetImpedance, modal_matrix
 from compliant.plant import ManipulatorModel
+from compliant.progress import Stages
 from compliant.reproduce.kazerooni_data import (
     APPENDIX_B,
     CHAPTER_7,
@@ -809,8 +811,10 @@ def _summary_markdown(rep: KazerooniReproduction, figures: Sequence[Path]) -> st
     return "\n".join(lines) + "\n"
 
 
-def write_kazerooni_report(out_dir: str | Path) -> list[Path]:
+def write_kazerooni_report(out_dir: str | Path, progress: TextIO | None = None) -> list[Path]:
     """Write the figures and ``summary.md`` of the seed-001 reproduction into ``out_dir``.
+
+    ``progress``: a text stream for the stages as they run (none by default).
 
     Returns
     -------
@@ -821,8 +825,12 @@ def write_kazerooni_report(out_dir: str | Path) -> list[Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rep = reproduce_kazerooni()
-    figures = kazerooni_figures(rep, out, OMEGA, EXAMPLE_6_1_BOUND)
+    stages = Stages("kazerooni", 3, progress)
+    with stages.stage("designs, comparisons and statements"):
+        rep = reproduce_kazerooni()
+    with stages.stage("figures"):
+        figures = kazerooni_figures(rep, out, OMEGA, EXAMPLE_6_1_BOUND)
     summary = out / "summary.md"
-    summary.write_text(_summary_markdown(rep, figures), encoding="utf-8")
+    with stages.stage("summary"):
+        summary.write_text(_summary_markdown(rep, figures), encoding="utf-8")
     return [*figures, summary]

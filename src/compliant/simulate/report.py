@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
+from compliant.progress import Stages
 from compliant.simulate.impacts import (
     GAINS,
     SEED_STATEMENTS,
@@ -81,6 +83,7 @@ def write_simulation_report(
     *,
     gains: tuple[float, ...] = GAINS,
     surfaces: tuple[str, ...] = tuple(SURFACES),
+    progress: TextIO | None = None,
 ) -> Path:
     """Run every scenario and write its figures and ``summary.md`` into ``out``.
 
@@ -92,6 +95,8 @@ def write_simulation_report(
         β_o/c_v of the impact tests (m/(N·s)).
     surfaces : tuple of str
         Surfaces of the impact tests (keys of :data:`~compliant.simulate.impacts.SURFACES`).
+    progress : text stream, optional
+        Where the scenarios are announced as they run (none by default).
 
     Returns
     -------
@@ -111,11 +116,17 @@ def write_simulation_report(
     directory = Path(out)
     directory.mkdir(parents=True, exist_ok=True)
     clock = time.perf_counter()
-    study = impact_study(gains=gains, surfaces=surfaces)
-    pull = pull_off()
-    tension = cable_tension_scenario()
-    positioning = positioning_scenario()
-    wall = wall_scenario()
+    stages = Stages("simulation", 5, progress)
+    with stages.stage(f"KUKA impact tests ({len(gains)} gains × {len(surfaces)} surfaces)"):
+        study = impact_study(gains=gains, surfaces=surfaces)
+    with stages.stage("KUKA stiction pull-off"):
+        pull = pull_off()
+    with stages.stage("tethered vehicle, impedance control"):
+        tension = cable_tension_scenario()
+    with stages.stage("tethered vehicle, positioning control"):
+        positioning = positioning_scenario()
+    with stages.stage("one-axis table against a wall"):
+        wall = wall_scenario()
     elapsed = time.perf_counter() - clock
     figures = {
         "fig_2_15_impacts.png": plot_impact_grid(study),

@@ -212,6 +212,16 @@ class AmplificationStudy:
         grid-limited; shown only to explain why that grid is not enough).
     impact_margins : dict of float to RobustStabilityMargin
         β_o/c_v of the seed's impact tests (m_v/c_v = 0.005 s) → certified exact margin.
+    end_effector_position : ndarray, shape (3,)
+        The end-effector sensor's position at q (m).
+    mass_matrix_eigenvalues : ndarray
+        Eigenvalues of M(q) (kg·m²).
+    transmitted_impedance_range : tuple of ndarray
+        |Z_t,min|, |Z_t,max| of the z axis on :attr:`omega` (eqs. 2.19–2.20; N·s/m).
+    margin_class_counts : dict of str to int
+        Points of the margin map per class of :data:`MARGIN_CLASSES`.
+    capped_lower_bounds : dict of float to int
+        Certified lower bounds (rounded to 4 digits) of the points at the mass cap → count.
     """
 
     robot: ElasticJointRobot
@@ -233,6 +243,11 @@ class AmplificationStudy:
     exact_example: RobustStabilityMargin
     grid_only_example: RobustStabilityMargin
     impact_margins: dict[float, RobustStabilityMargin]
+    end_effector_position: NDArray
+    mass_matrix_eigenvalues: NDArray
+    transmitted_impedance_range: tuple[NDArray, NDArray]
+    margin_class_counts: dict[str, int]
+    capped_lower_bounds: dict[float, int]
 
 
 def verified_complementary_stable(margins: RobustStabilityMargin) -> NDArray:
@@ -490,6 +505,11 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
     }
     physical, seed = responses(), responses(variant="seed")
     costs = _costs_at(robot, q, grid)
+    classes = margin_classes(margins)
+    at_cap = np.asarray(margins.capped_by) == "mass"
+    capped = np.unique(
+        np.round(np.asarray(margins.lower, dtype=float)[at_cap], 4), return_counts=True
+    )
     return AmplificationStudy(
         robot=robot,
         q=q,
@@ -510,6 +530,16 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
         exact_example=exact_example,
         grid_only_example=grid_only,
         impact_margins=impact,
+        end_effector_position=robot.frame_position(q, robot.frames.end_effector),
+        mass_matrix_eigenvalues=np.linalg.eigvalsh(robot.linearize(q).M),
+        transmitted_impedance_range=(
+            np.abs(transmitted_impedance_min(physical["z"])),
+            np.abs(transmitted_impedance_max(physical["z"])),
+        ),
+        margin_class_counts={
+            name: int(np.sum(classes == k)) for k, name in enumerate(MARGIN_CLASSES)
+        },
+        capped_lower_bounds={float(b): int(c) for b, c in zip(*capped, strict=True)},
     )
 
 
@@ -552,11 +582,9 @@ def margin_text(margin: float, lower: float, capped_by: str, certified: bool) ->
 
 def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
     robot, q = study.robot, study.q
-    lin = robot.linearize(q)
     Yz = study.responses["z"]
-    ee = robot.frame_position(q, robot.frames.end_effector)
-    zmin = np.abs(transmitted_impedance_min(Yz))
-    zmax = np.abs(transmitted_impedance_max(Yz))
+    ee = study.end_effector_position
+    zmin, zmax = study.transmitted_impedance_range
     g = robot.gains
     sc = study.seed_comparison
     at = ", ".join(f"{v:.3g} at {w:g} rad/s" for w, v in sc.velocity_at.items())
@@ -571,7 +599,7 @@ def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
         f"- pose `fig_2_13`: q = {np.round(np.rad2deg(q), 2).tolist()} deg; end-effector sensor at"
         f" {np.round(ee, 4).tolist()} m",
         f"- total link mass {sum(robot.model.inertias[i].mass for i in range(1, 8)):.2f} kg;"
-        f" M(q) eigenvalues {np.round(np.linalg.eigvalsh(lin.M), 4).tolist()} kg·m²",
+        f" M(q) eigenvalues {np.round(study.mass_matrix_eigenvalues, 4).tolist()} kg·m²",
         f"- K = {robot.stiffness.round(0).tolist()} N·m/rad; D₁ = "
         f"{robot.damping.round(3).tolist()} N·m·s/rad; B = {robot.rotor_inertia.tolist()} kg·m²",
         f"- K_P = {g.KP.round(0).tolist()}; K_D = {g.KD.round(1).tolist()}; "
@@ -647,15 +675,12 @@ def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
             f"| {row['C_beta']:.3g} | {row['C_T']:.3g} | {row['C_I']:.3g} |"
         )
     nominal = np.asarray(m.nominal_stable, dtype=bool)
-    classes = margin_classes(m)
-    count = {name: int(np.sum(classes == k)) for k, name in enumerate(MARGIN_CLASSES)}
+    count = study.margin_class_counts
     certified = np.asarray(m.certified, dtype=bool)
     capped = np.asarray(m.capped_by) == "mass"
-    lower = np.asarray(m.lower, dtype=float)
     cap = _mass_cap()
-    bounds, counts = np.unique(np.round(lower[capped], 4), return_counts=True)
     cap_bounds = ", ".join(
-        f"{b:.4f} at {c}" for b, c in sorted(zip(bounds, counts, strict=True), key=lambda x: -x[0])
+        f"{b:.4f} at {c}" for b, c in sorted(study.capped_lower_bounds.items(), key=lambda x: -x[0])
     )
     search = (
         "grid-limited (NOT certified)"

@@ -83,3 +83,12 @@ def test_the_pinocchio_data_is_reused_and_not_pickled(robot):
     copy = pickle.loads(pickle.dumps(robot))
     assert "_pin_data" not in copy.__dict__
     np.testing.assert_allclose(copy.mass_matrix(q), robot.mass_matrix(q), rtol=0, atol=0)
+
+
+def test_result_records_hold_read_only_arrays(robot):
+    from compliant.robots import design_joint_gains
+
+    design = design_joint_gains(robot, KUKA_LWR4_POSES["fig_2_13"])
+    for array in (design.mode_frequency_hz, design.closed_loop_poles, design.active_damping):
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0

@@ -209,3 +209,13 @@ def nonnegative_integer(name: str, value: object, minimum: int = 0) -> int:
     if value < minimum:
         raise ParameterError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+def freeze_arrays(record: object) -> None:
+    """Make the ndarray attributes of a frozen result (and those in its dict attributes)
+    read-only: a result is a record of what was computed."""
+    for value in vars(record).values():
+        values = value.values() if isinstance(value, dict) else (value,)
+        for v in values:
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)

@@ -18,7 +18,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
-from compliant._validation import RCOND_SINGULAR, real_matrix, square_matrix
+from compliant._validation import RCOND_SINGULAR, freeze_arrays, real_matrix, square_matrix
 from compliant.errors import (
     DependentEigenvectorsError,
     NonFiniteError,
@@ -65,6 +65,9 @@ class TransmissionZeros:
     zeros: NDArray
     state_directions: NDArray
     input_directions: NDArray
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 def _square_plant(A: ArrayLike, B: ArrayLike, C: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:

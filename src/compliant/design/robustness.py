@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import state_space_response
-from compliant._validation import frequency_grid, positive_frequencies
+from compliant._validation import freeze_arrays, frequency_grid, positive_frequencies
 from compliant.errors import NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -150,6 +150,9 @@ class RobustnessCheck:
     violated_bands: list[tuple[float, float]]
     ratio: float
     worst_frequency: float
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 def check_robustness(

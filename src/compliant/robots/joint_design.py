@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._validation import freeze_arrays
 from compliant.errors import ParameterError
 from compliant.robots.elastic_joint import ElasticJointRobot, JointControllerGains
 from compliant.robots.joint_loop import coefficient_map, joint_loop_polynomial
@@ -50,6 +51,9 @@ class JointGainDesign:
     mode_frequency_hz: NDArray
     active_damping: NDArray
     closed_loop_poles: NDArray
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 def joint_loop_poles(

@@ -24,6 +24,7 @@ import pinocchio as pin
 import scipy.optimize as so
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._validation import freeze_arrays
 from compliant.errors import ConfigurationError, ParameterError, UnreachableTargetError
 from compliant.robots.elastic_joint import ElasticJointRobot, joint_vector
 
@@ -62,6 +63,9 @@ class InverseKinematicsSolution:
     orientation_error: float
     iterations: int
 
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
 
 @dataclass(frozen=True, kw_only=True)
 class InverseKinematicsPath:
@@ -87,6 +91,9 @@ class InverseKinematicsPath:
     position_error: NDArray
     orientation_error: NDArray
     start_index: int
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -116,6 +123,9 @@ class ComplianceConfiguration:
     orientation_error: float
     limit_margin: float
     objective: float
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 # ----------------------------------------------------------------------------- helpers

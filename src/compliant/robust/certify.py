@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant._validation import freeze_arrays
 from compliant.robust.exact import Rectangle, zero_possible
 from compliant.uncertainty import UncertainImpedance
 
@@ -622,6 +623,9 @@ class CertifiedSearch:
     frequency: NDArray
     certified: NDArray
     intervals: NDArray
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 def certified_minimum(

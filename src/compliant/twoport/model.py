@@ -28,7 +28,12 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import DEFAULT_OMEGA
-from compliant._validation import frequency_grid, nonnegative_integer, positive_frequencies
+from compliant._validation import (
+    freeze_arrays,
+    frequency_grid,
+    nonnegative_integer,
+    positive_frequencies,
+)
 from compliant.controllers import Regulator, as_regulator
 from compliant.errors import (
     InputTypeError,
@@ -554,6 +559,9 @@ class AxisFactors:
     regulator_o: tuple[NDArray, NDArray, NDArray, NDArray]
     regulator_e: tuple[NDArray, NDArray, NDArray, NDArray]
 
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
+
 
 @dataclass(frozen=True, kw_only=True)
 class ReducedModel:
@@ -579,6 +587,9 @@ class ReducedModel:
     n_removed: int
     stable: bool
     max_relative_error: float
+
+    def __post_init__(self) -> None:
+        freeze_arrays(self)
 
 
 @runtime_checkable

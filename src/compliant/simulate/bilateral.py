@@ -14,7 +14,7 @@ q̇_d = J_w⁺(q) v_d with the pseudo-inverse of the wrist-centre Jacobian at th
 (§2.3); after ``delay_samples`` samples of computation delay, q̇_d is integrated by forward
 Euler and held; the joint controller receives θ_d = q_d + K⁻¹ g(q_d) and g(q_d) (eq. 2.42).
 
-Sign conventions (ERRATA, seed 000 item 1): F_o is the force the operator applies to the
+Sign conventions (docs/sources.md, eq. 2.6): F_o is the force the operator applies to the
 robot, F_e the force the robot applies to the environment, so the environment's force on the
 robot is −F_e and τ_ext = J_oᵀ F_o − J_eᵀ F_e (eq. 2.39).
 """

@@ -7,7 +7,7 @@ force F*(t), the force the operator applies to the robot is
     F_o = F*(t) − m a_o − c v_o − k (p_o − p₀),
 
 i.e. F_o = F* − Z_o V_o with Z_o = m s + c + k/s, the impedance of the seed's human box
-(eqs. 2.6–2.8, ERRATA reading: force over velocity). The same impedance acts along x, y and
+(eqs. 2.6–2.8, read as force over velocity: docs/sources.md). The same impedance acts along x, y and
 z (a hand grasps in every direction). The hand's weight is carried by the operator, not by
 the robot.
 """

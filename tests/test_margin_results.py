@@ -95,3 +95,22 @@ def test_capped_by_is_an_enum_for_one_two_port_and_its_values_for_a_batch(result
         tp, UncertainImpedance.human(), UncertainImpedance.stiff_environment(), axis="z"
     )
     assert one.capped_by is CappedBy.MASS
+
+
+def test_a_grid_limited_summary_does_not_claim_robust_stability():
+    import warnings
+
+    tp = TwoPort.from_robot(
+        kuka_lwr4(), KUKA_LWR4_POSES["fig_2_13"],
+        regulator_o=Admittance(gain=0.005, time_constant=0.005),
+    )  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = robust_stability_margin(
+            tp, UncertainImpedance.human(), UncertainImpedance.stiff_environment(), axis="z",
+            search="grid",
+        )  # fmt: skip
+    assert res.grid_limited and res.lower >= 1
+    text = res.summary()
+    assert text.startswith("The loop is robustly stable on the frequencies analysed only")
+    assert "Grid-limited" in text

@@ -10,6 +10,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._validation import freeze_arrays
 from compliant.errors import (
     ShapeError,
 )
@@ -106,10 +107,7 @@ class RobustStabilityMargin:
     notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        """Freeze the arrays: a result is a record of what was computed."""
-        for value in (*vars(self).values(), *self.destabilizing.values()):
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
+        freeze_arrays(self)
 
     def __repr__(self) -> str:
         shape = np.shape(self.margin)
@@ -149,8 +147,13 @@ class RobustStabilityMargin:
         lines = []
         if not stable:
             lines.append("The nominal loop is unstable: there is no robust-stability margin.")
-        elif lower >= 1.0:
+        elif lower >= 1.0 and certified and not self.grid_limited:
             lines.append("The loop is robustly stable for the modelled uncertainty.")
+        elif lower >= 1.0:
+            lines.append(
+                "The loop is robustly stable on the frequencies analysed only (not certified "
+                "between them)."
+            )
         elif upper < 1.0:
             lines.append("The loop is NOT robustly stable for the modelled uncertainty.")
         else:

@@ -172,10 +172,9 @@ def test_interval_exclusion_agrees_with_dense_sampling():
     lo, hi = w[:-1], w[1:]
     p = np.zeros(lo.size, dtype=int)
     kappa = np.full(lo.size, 0.7)
-    centre, radius = form.interval(lo, hi, p)
-    out = excluded(
-        centre, radius, hull_rectangle(HUMAN, kappa, lo, hi), hull_rectangle(WALL, kappa, lo, hi)
-    )
+    bound = form.interval(lo, hi, p)
+    centre, radius = bound.centre, bound.radius
+    out = excluded(bound, hull_rectangle(HUMAN, kappa, lo, hi), hull_rectangle(WALL, kappa, lo, hi))
     assert out.mean() > 0.5  # the bound is useful
     for i in np.flatnonzero(out)[::7]:
         ws = np.linspace(lo[i], hi[i], 2000)
@@ -187,6 +186,10 @@ def test_interval_exclusion_agrees_with_dense_sampling():
         ws = np.linspace(lo[i], hi[i], 200)
         Ys = np.moveaxis(sys(1j * ws), -1, 0)
         assert np.all(np.abs(Ys - centre[i]) <= radius[i] * (1 + 1e-9) + 1e-15)
+        # det Y from its own modal form: it holds, and it is no looser than the entries' bound.
+        dets = Ys[:, 0, 0] * Ys[:, 1, 1] - Ys[:, 0, 1] * Ys[:, 1, 0]
+        rounding = 4e-16 * (np.abs(Ys[:, 0, 0] * Ys[:, 1, 1]) + np.abs(Ys[:, 0, 1] * Ys[:, 1, 0]))
+        assert np.all(np.abs(dets - bound.det[i]) <= bound.det_radius[i] * (1 + 1e-9) + rounding)
 
 
 def test_frequency_response_input_is_grid_limited_and_validated():

@@ -10,7 +10,7 @@ import pytest
 
 from compliant.controllers import PI, Admittance, LeadLag
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
-from compliant.robust.certify import FactoredModalForm, ModalForm
+from compliant.robust.certify import FactoredModalForm, ModalForm, entrywise_det_radius
 from compliant.twoport import OuterLoop, TwoPort
 
 OMEGA = np.logspace(-2, 4, 120)
@@ -59,8 +59,10 @@ def test_factored_bounds_hold_and_match_the_generic_form(robot, name):
     p = rng.integers(0, P, n)
     lo = 10 ** rng.uniform(-1.5, 3.5, n)
     hi = lo * (1.0 + 10 ** rng.uniform(-5, -0.3, n))
-    centre, radius = factored.interval(lo, hi, p)
-    g_centre, g_radius = generic.interval(lo, hi, p)
+    bound = factored.interval(lo, hi, p)
+    generic_bound = generic.interval(lo, hi, p)
+    centre, radius = bound.centre, bound.radius
+    g_centre, g_radius = generic_bound.centre, generic_bound.radius
     # Same centre (both are the model's Y(jω_c), within rounding of the modal forms).
     scale = np.abs(g_centre).max(axis=(1, 2))[:, None, None]
     np.testing.assert_allclose(centre, g_centre, rtol=0, atol=1e-9 * scale.max())
@@ -79,10 +81,19 @@ def test_factored_bounds_hold_and_match_the_generic_form(robot, name):
         rows[rows == 0] = 1.0
         Y = tp.axis_response_at(rows.reshape(*grid, n), "z").reshape(P, n, 2, 2)[p, np.arange(n)]
         assert np.all(np.abs(Y - centre) <= radius * (1 + 1e-9) + 1e-15)
+        det = Y[:, 0, 0] * Y[:, 1, 1] - Y[:, 0, 1] * Y[:, 1, 0]
+        rounding = 4e-16 * (np.abs(Y[:, 0, 0] * Y[:, 1, 1]) + np.abs(Y[:, 0, 1] * Y[:, 1, 0]))
+        for b in (bound, generic_bound):
+            assert np.all(np.abs(det - b.det) <= b.det_radius * (1 + 1e-9) + rounding + 1e-15)
+    # det Y from the minors of H keeps det Y's cancellations: much tighter than the entries'.
+    entries = entrywise_det_radius(centre, radius)
+    big = entries > 1e-9 * np.abs(bound.det).max()
+    assert np.median(bound.det_radius[big] / entries[big]) < 0.5
     # The tail [Ω, ∞) of s·Y: the centre is C B (the high-frequency limit), the radius holds.
     tail_lo = 10 ** rng.uniform(2.5, 4, 200)
     tp_ = rng.integers(0, P, 200)
-    t_centre, t_radius = factored.tail(tail_lo, tp_)
+    t_bound = factored.tail(tail_lo, tp_)
+    t_centre, t_radius = t_bound.centre, t_bound.radius
     for factor in (1.0, 3.0, 1e3):
         w = tail_lo * factor
         rows = np.ones((P, 200))

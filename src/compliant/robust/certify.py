@@ -24,10 +24,12 @@ bounded there.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant._frequency import det2
 from compliant._validation import freeze_arrays
 from compliant.robust.exact import Rectangle, zero_possible
 from compliant.uncertainty import UncertainImpedance
@@ -35,10 +37,13 @@ from compliant.uncertainty import UncertainImpedance
 __all__ = [
     "CertifiedSearch",
     "FactoredModalForm",
+    "IntervalBound",
     "ModalForm",
     "certified_minimum",
+    "entrywise_det_radius",
     "excluded",
     "hull_rectangle",
+    "minor_residues",
     "tail_rectangle",
 ]
 
@@ -58,6 +63,112 @@ WIDTH_FLOOR = 1e-10
 BLOCK = 60_000
 
 
+class IntervalBound(NamedTuple):
+    """Y(jω) and det Y(jω) over frequency intervals: centre values and certified radii.
+
+    Attributes
+    ----------
+    centre : ndarray, shape (n, 2, 2), complex
+        Y at the interval's centre (the modal form's value).
+    radius : ndarray, shape (n, 2, 2)
+        Bound on |Y(jω) − centre| entrywise over the interval.
+    det : ndarray, shape (n,), complex
+        det Y at the centre: det(centre), or det Y's own modal form (:func:`minor_residues`)
+        where its enclosure is the tighter one.
+    det_radius : ndarray, shape (n,)
+        Bound on |det Y(jω) − det| over the interval. det Y's own modal form keeps the
+        cancellations of det Y that the entries' moduli lose (and the rounding of det(centre)
+        when det Y is far below the products of the entries).
+    """
+
+    centre: NDArray
+    radius: NDArray
+    det: NDArray
+    det_radius: NDArray
+
+
+def minor_residues(
+    lam: NDArray, CV: NDArray, WB: NDArray, pairs: tuple[tuple[int, int], ...]
+) -> NDArray:
+    """Residues of the 2×2 minors det[H_a, H_b] of H(s) = Σᵢ cᵢ bᵢᵀ/(s − λᵢ) at its poles.
+
+    By Cauchy–Binet, det[H_a, H_b] = Σ_{i<j} Dᵢⱼ/((s − λᵢ)(s − λⱼ)) with
+    Dᵢⱼ = (cᵢ × cⱼ)(b_{ia} b_{jb} − b_{ja} b_{ib}) (the i = j terms vanish), and in partial
+    fractions det[H_a, H_b] = Σᵢ Eᵢ/(s − λᵢ), Eᵢ = Σ_{j≠i} Dᵢⱼ/(λᵢ − λⱼ): the minors have the
+    simple poles of H and no others. Coincident poles give non-finite residues; the caller's
+    accuracy check then rejects the form.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (..., N), complex
+    CV : ndarray, shape (..., 2, N)
+        Columns cᵢ (C V).
+    WB : ndarray, shape (..., N, m)
+        Rows bᵢᵀ (V⁻¹ B).
+    pairs : tuple of (a, b)
+        Column pairs of H.
+
+    Returns
+    -------
+    ndarray, shape (..., N, len(pairs)), complex
+    """
+    c0, c1 = CV[..., 0, :], CV[..., 1, :]
+    cross = c0[..., :, None] * c1[..., None, :] - c1[..., :, None] * c0[..., None, :]
+    diff = lam[..., :, None] - lam[..., None, :]
+    off = ~np.eye(lam.shape[-1], dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(off, 1.0 / np.where(off, diff, 1.0), 0.0)
+        out = []
+        for a, b in pairs:
+            ba, bb = WB[..., :, a], WB[..., :, b]
+            wedge = ba[..., :, None] * bb[..., None, :] - ba[..., None, :] * bb[..., :, None]
+            out.append((cross * wedge * inv).sum(axis=-1))
+    return np.stack(out, axis=-1)
+
+
+def _checked_accuracy(miss: NDArray, scale: NDArray) -> NDArray:
+    """:data:`ACCURACY_SAFETY` times the measured disagreement, plus rounding of the scale;
+    infinite where the form is not finite."""
+    acc = ACCURACY_SAFETY * miss + 1e-13 * scale
+    return np.where(np.isfinite(acc), acc, np.inf)
+
+
+def entrywise_det_radius(centre: NDArray, radius: NDArray) -> NDArray:
+    """Bound on |det Y − det2(centre)| from the entries alone (Y entrywise within ``radius``).
+
+    |ΔY_oo Y_ee + Y_oo ΔY_ee + ΔY_oo ΔY_ee − (ΔY_oe Y_eo + Y_oe ΔY_eo + ΔY_oe ΔY_eo)| in moduli,
+    plus the rounding of det2 itself, 4ε (|Y_oo Y_ee| + |Y_oe Y_eo|): det Y can be far smaller
+    than the products it is computed from. Shapes (n, 2, 2) → (n,).
+    """
+    r, a = radius, np.abs(centre)
+    products = a[:, 0, 0] * a[:, 1, 1] + a[:, 0, 1] * a[:, 1, 0]
+    return (
+        r[:, 0, 0] * a[:, 1, 1]
+        + a[:, 0, 0] * r[:, 1, 1]
+        + r[:, 0, 0] * r[:, 1, 1]
+        + r[:, 0, 1] * a[:, 1, 0]
+        + a[:, 0, 1] * r[:, 1, 0]
+        + r[:, 0, 1] * r[:, 1, 0]
+        + 4.0 * np.finfo(float).eps * products
+    )
+
+
+def _det_bound(
+    centre: NDArray, radius: NDArray, own: NDArray | None = None, own_radius: NDArray | None = None
+) -> IntervalBound:
+    """:class:`IntervalBound` from Y's bound and, optionally, det Y's own modal form (``own``
+    at the centre, within ``own_radius`` over the interval): per row, the enclosure of det Y
+    with the smaller radius."""
+    det = det2(centre)
+    entries = entrywise_det_radius(centre, radius)
+    if own is None:
+        return IntervalBound(centre, radius, det, entries)
+    better = np.isfinite(own_radius) & (own_radius < entries)
+    return IntervalBound(
+        centre, radius, np.where(better, own, det), np.where(better, own_radius, entries)
+    )
+
+
 @dataclass(frozen=True)
 class ModalForm:
     """Y(s) = Σᵢ Rᵢ/(s − λᵢ) for a batch of strictly proper 2×2 realizations.
@@ -73,12 +184,19 @@ class ModalForm:
     accuracy : ndarray, shape (P,)
         Bound on |Y(jω) − Σᵢ Rᵢ/(jω − λᵢ)| entrywise: the modal form's disagreement with the
         model's own response on the check grid, times :data:`ACCURACY_SAFETY`.
+    det_residues : ndarray, shape (P, N), complex
+        det Y(s) = Σᵢ Eᵢ/(s − λᵢ) (:func:`minor_residues`).
+    det_accuracy : ndarray, shape (P,)
+        As ``accuracy``, for det Y against det of the model's response (∞ where the poles
+        coincide: det Y is then bounded from the entries only).
     """
 
     poles: NDArray
     residues: NDArray
     feedthrough: NDArray
     accuracy: NDArray
+    det_residues: NDArray
+    det_accuracy: NDArray
 
     @classmethod
     def from_realization(
@@ -98,11 +216,15 @@ class ModalForm:
         WB = np.linalg.solve(V, B.astype(complex))
         CV = C @ V
         R = CV.transpose(0, 2, 1)[..., :, None] * WB[..., :, None, :]
-        form = cls(lam, R, C @ B, np.zeros(A.shape[0]))
-        miss = np.abs(form.response(np.broadcast_to(omega, (A.shape[0], omega.size))) - Y)
-        scale = np.abs(Y).max(axis=(1, 2, 3))
-        acc = ACCURACY_SAFETY * miss.max(axis=(1, 2, 3)) + 1e-13 * scale
-        return cls(lam, R, C @ B, acc)
+        E = minor_residues(lam, CV, WB, ((0, 1),))[..., 0]
+        inv = 1.0 / (1j * omega[None, :, None] - lam[:, None, :])
+        with np.errstate(invalid="ignore"):
+            miss = np.abs(np.einsum("pkn,pnij->pkij", inv, R) - Y).max(axis=(1, 2, 3))
+            det_miss = np.abs(np.einsum("pkn,pn->pk", inv, E) - det2(Y)).max(axis=1)
+        acc = _checked_accuracy(miss, np.abs(Y).max(axis=(1, 2, 3)))
+        det_acc = _checked_accuracy(det_miss, np.abs(det2(Y)).max(axis=1))
+        E = np.where(np.isfinite(det_acc)[:, None], E, 0.0)
+        return cls(lam, R, C @ B, acc, E, det_acc)
 
     @property
     def size(self) -> int:
@@ -112,7 +234,12 @@ class ModalForm:
     def subset(self, index: NDArray) -> ModalForm:
         """The forms of the two-ports ``index``."""
         return ModalForm(
-            self.poles[index], self.residues[index], self.feedthrough[index], self.accuracy[index]
+            self.poles[index],
+            self.residues[index],
+            self.feedthrough[index],
+            self.accuracy[index],
+            self.det_residues[index],
+            self.det_accuracy[index],
         )
 
     def response(self, omega: NDArray) -> NDArray:
@@ -125,8 +252,8 @@ class ModalForm:
         weight = 1.0 / (1j * omega[:, None] - self.poles[p])
         return np.einsum("kn,knij->kij", weight, self.residues[p])
 
-    def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
-        """Centre value and entrywise radius of Y(jω) over ω ∈ [lo, hi], per interval.
+    def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> IntervalBound:
+        """Centre value and entrywise radius of Y(jω) and det Y(jω) over ω ∈ [lo, hi].
 
         With a = jω_c − λ and δ = ω − ω_c, 1/(jω − λ) = 1/a − jδ/a² − δ²/a³ + (jδ)³/(a³(jω − λ)),
         so Y(jω) − Y(jω_c) = −jδ Y₁ − δ² Y₂ + r with Y₁ = Σ Rᵢ/aᵢ², Y₂ = Σ Rᵢ/aᵢ³ (summed
@@ -142,31 +269,46 @@ class ModalForm:
 
         Returns
         -------
-        centre : ndarray, shape (n, 2, 2), complex
-            Y(jω_c) at ω_c = (lo + hi)/2.
-        radius : ndarray, shape (n, 2, 2)
-            Bound on |Y(jω) − Y(jω_c)| entrywise over the interval.
+        IntervalBound
+            Centred at ω_c = (lo + hi)/2, one row per interval.
         """
         lam = self.poles[p][:, None, :]
-        R = self.residues[p].reshape(p.size, -1, 4)
+        R = np.concatenate(
+            [self.residues[p].reshape(p.size, -1, 4), self.det_residues[p][..., None]], axis=-1
+        )
         centre, radius = _interval_sums(lam, R, lo[:, None, None], hi[:, None, None])
-        acc = 2.0 * self.accuracy[p][:, None, None]
-        return centre.reshape(-1, 2, 2), radius.reshape(-1, 2, 2) + acc
+        return self._bound(centre[:, 0], radius[:, 0], self.accuracy[p], self.det_accuracy[p])
 
-    def grid_interval(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
-        """As :meth:`interval` for the same intervals on every two-port; (P, n, 2, 2)."""
-        P = self.poles.shape[0]
+    def grid_interval(self, lo: NDArray, hi: NDArray) -> IntervalBound:
+        """As :meth:`interval` for the same intervals on every two-port (rows two-port-major)."""
+        P, n = self.poles.shape[0], lo.size
         lam = self.poles[:, None, :]
-        R = self.residues.reshape(P, -1, 4)
+        R = np.concatenate([self.residues.reshape(P, -1, 4), self.det_residues[..., None]], axis=-1)
         centre, radius = _interval_sums(lam, R, lo[None, :, None], hi[None, :, None])
-        acc = 2.0 * self.accuracy[:, None, None, None]
-        return centre.reshape(P, -1, 2, 2), radius.reshape(P, -1, 2, 2) + acc
+        rep = lambda x: np.repeat(x, n)  # noqa: E731
+        return self._bound(
+            centre.reshape(P * n, 5),
+            radius.reshape(P * n, 5),
+            rep(self.accuracy),
+            rep(self.det_accuracy),
+        )
 
-    def tail(self, lo: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
+    @staticmethod
+    def _bound(centre: NDArray, radius: NDArray, acc: NDArray, det_acc: NDArray) -> IntervalBound:
+        """Rows (Y entries, det Y) of the interval sums, with twice the checked accuracies."""
+        return _det_bound(
+            centre[:, :4].reshape(-1, 2, 2),
+            radius[:, :4].reshape(-1, 2, 2) + 2.0 * acc[:, None, None],
+            centre[:, 4],
+            radius[:, 4] + 2.0 * det_acc,
+        )
+
+    def tail(self, lo: NDArray, p: NDArray) -> IntervalBound:
         """Value at s = ∞ and radius of s·Y(s) over s = jω, ω ∈ [Ω, ∞).
 
         s Y(s) = C B + Σᵢ λᵢ Rᵢ/(s − λᵢ) = C B + (C A B)/s + Σᵢ λᵢ² Rᵢ/(s (s − λᵢ)), so
         |s Y(s) − C B| ≤ |C A B|/Ω + Σᵢ |λᵢ|² |Rᵢ| / (Ω dᵢ), dᵢ = min_{ω ≥ Ω} |jω − λᵢ|.
+        det(s Y) is bounded from the entries.
         """
         lam = self.poles[p]
         R = self.residues[p]
@@ -176,9 +318,8 @@ class ModalForm:
         rest = np.einsum("kn,knij->kij", np.abs(lam) ** 2 / d, np.abs(R))
         mismatch = np.abs(self.feedthrough[p] - R.sum(axis=1))
         radius = (cab + rest) / lo[:, None, None] + mismatch
-        return self.feedthrough[p].astype(complex), radius + 2.0 * (self.accuracy[p] * lo)[
-            :, None, None
-        ]
+        radius = radius + 2.0 * (self.accuracy[p] * lo)[:, None, None]
+        return _det_bound(self.feedthrough[p].astype(complex), radius)
 
 
 def _interval_sums(lam: NDArray, R: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
@@ -243,6 +384,50 @@ def _unique_intervals(lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray, NDArr
     return pairs.real, pairs.imag, inverse.reshape(-1)
 
 
+#: Column pairs of H = [Y₀ | n] whose minors give det Y (Cauchy–Binet).
+MINORS = ((0, 1), (0, 2), (1, 2))
+
+
+def _product_terms(
+    a: tuple[NDArray, ...], g: tuple[NDArray, ...], eps_a: float, eps_g: NDArray, h: NDArray
+) -> tuple[NDArray, ...]:
+    """Taylor terms of the product a·g of two functions given by their terms (broadcasting).
+
+    With a = a₀ + a₁δ + a₂δ² + r_a, |r_a| ≤ h³E_a (likewise g) and |δ| ≤ h,
+    a g = p₀ + p₁δ + p₂δ² + p₃δ³ + p₄δ⁴ + r_a g + a_p r_g (a_p the polynomial part of a), so
+    |a g − p₀ − p₁δ − p₂δ²| ≤ h³ (|p₃| + h|p₄| + E_a max|g| + max|a_p| E_g). The forms agree
+    with the model within eps_a and eps_g, so the product within
+    eps_a (max|g| + eps_g) + max|a| eps_g.
+
+    Returns
+    -------
+    p0, p1, p2 : ndarray, complex
+    third : ndarray
+        Coefficient of h³ in the remainder bound.
+    accuracy : ndarray
+    """
+    a0, a1, a2, Ea = a
+    g0, g1, g2, Eg = g
+    A0, A1, A2 = np.abs(a0), np.abs(a1), np.abs(a2)
+    G0, G1, G2 = np.abs(g0), np.abs(g1), np.abs(g2)
+    g_max = G0 + h * (G1 + h * (G2 + h * Eg))
+    a_poly = A0 + h * (A1 + h * A2)
+    third = np.abs(a1 * g2 + a2 * g1) + h * A2 * G2 + Ea * g_max + a_poly * Eg
+    accuracy = eps_a * (g_max + eps_g) + (a_poly + h**3 * Ea) * eps_g
+    return a0 * g0, a1 * g0 + a0 * g1, a2 * g0 + a1 * g1 + a0 * g2, third, accuracy
+
+
+def _sum_terms(
+    base: tuple[NDArray, ...], prod: tuple[NDArray, ...], eps_base: float, h: NDArray
+) -> tuple[NDArray, NDArray]:
+    """Centre and radius of base + product over |δ| ≤ h: the Taylor coefficients are added
+    before the modulus; twice the accuracies are added to the radius."""
+    b0, b1, b2, Eb = base
+    p0, p1, p2, third, accuracy = prod
+    radius = h * (np.abs(b1 + p1) + h * (np.abs(b2 + p2) + h * (Eb + third)))
+    return b0 + p0, radius + 2.0 * (eps_base + accuracy)
+
+
 @dataclass(frozen=True)
 class FactoredModalForm:
     """Y(s) = Y₀(s) + n(s) g(s)ᵀ for a grid of regulators on one robot.
@@ -269,6 +454,11 @@ class FactoredModalForm:
         (j = 1) regulators of the P two-ports.
     regulator_feedthrough, regulator_accuracy : tuple of two ndarrays, shape (P,)
         d_j and the checked accuracy of g_j's modal form.
+    minor_residues : ndarray, shape (N, 3), complex
+        Modal forms of the minors m₁₂, m₁₃, m₂₃ of H (:func:`minor_residues`): by
+        Cauchy–Binet det Y = m₁₂ − g_o m₂₃ + g_e m₁₃, linear in the regulators.
+    minor_accuracy : float
+        As ``accuracy``, for the minors (∞ where H's poles coincide).
     """
 
     poles: NDArray
@@ -279,6 +469,8 @@ class FactoredModalForm:
     regulator_residues: tuple[NDArray, NDArray]
     regulator_feedthrough: tuple[NDArray, NDArray]
     regulator_accuracy: tuple[NDArray, NDArray]
+    minor_residues: NDArray
+    minor_accuracy: float
 
     @classmethod
     def from_factors(
@@ -309,10 +501,17 @@ class FactoredModalForm:
         """
         lam, V = np.linalg.eig(A)
         WB = np.linalg.solve(V, B.astype(complex))
-        R = (C @ V).T[:, :, None] * WB[:, None, :]
+        CV = C @ V
+        R = CV.T[:, :, None] * WB[:, None, :]
         inv = 1.0 / (1j * omega[:, None] - lam)
         miss = np.abs(np.einsum("kn,nij->kij", inv, R) - H).max(initial=0.0)
         acc = ACCURACY_SAFETY * miss + 1e-13 * np.abs(H).max(initial=0.0)
+        M = minor_residues(lam, CV, WB, MINORS)
+        model_minors = np.stack([det2(H[:, :, [a, b]]) for a, b in MINORS], axis=-1)
+        with np.errstate(invalid="ignore"):
+            m_miss = np.abs(inv @ M - model_minors).max(initial=0.0)
+        m_acc = float(_checked_accuracy(m_miss, np.abs(model_minors).max(initial=0.0)))
+        M = M if np.isfinite(m_acc) else np.zeros_like(M)
         poles, residues, feed, accuracy = [], [], [], []
         for (Ag, Bg, Cg, Dg), resp in zip(regulators, g, strict=True):
             mu, U = np.linalg.eig(Ag)
@@ -327,7 +526,16 @@ class FactoredModalForm:
             feed.append(d)
             accuracy.append(ACCURACY_SAFETY * np.abs(modal - resp).max(axis=-1) + 1e-13 * scale)
         return cls(
-            lam, R, C @ B, float(acc), tuple(poles), tuple(residues), tuple(feed), tuple(accuracy)
+            lam,
+            R,
+            C @ B,
+            float(acc),
+            tuple(poles),
+            tuple(residues),
+            tuple(feed),
+            tuple(accuracy),
+            M,
+            m_acc,
         )
 
     @property
@@ -347,6 +555,8 @@ class FactoredModalForm:
             pick(self.regulator_residues),
             pick(self.regulator_feedthrough),
             pick(self.regulator_accuracy),
+            self.minor_residues,
+            self.minor_accuracy,
         )
 
     def _regulator(self, j: int, p: NDArray, omega: NDArray) -> NDArray:
@@ -363,38 +573,26 @@ class FactoredModalForm:
 
     def _combine(
         self, Ht: tuple[NDArray, ...], gt: tuple[NDArray, ...], eps_g: NDArray, h: NDArray
-    ) -> tuple[NDArray, NDArray]:
-        """Centre and radius of Y from the Taylor terms of H (k, 2, 3) and g (k, 2).
+    ) -> IntervalBound:
+        """Bounds of Y = Y₀ + n gᵀ and det Y = m₁₂ − g_o m₂₃ + g_e m₁₃ from Taylor terms.
 
-        Y₀'s own terms and the product n gᵀ: centre and first-order term exact (summed before
-        the modulus); the second-order term |Y₂| ≤ |Y₀₂| + Σ_{a+b=2} |n_a||g_b| and the
-        remainder of the product (n₁g₂ + n₂g₁)δ³ + n₂g₂δ⁴ + r_n g + n_poly r_g in moduli.
+        ``Ht`` holds the terms of H and its minors, shape (k, 9) (H row-major, then m₁₂,
+        m₁₃, m₂₃), ``gt`` those of g, shape (k, 2); the products by :func:`_product_terms`.
         """
-        H0, H1, H2, EH = Ht
-        g0, g1, g2, Eg = gt
-        n0, n1 = H0[:, :, 2], H1[:, :, 2]
-        N0, N1, N2, En = np.abs(n0), np.abs(n1), np.abs(H2[:, :, 2]), EH[:, :, 2]
-        G0, G1, G2 = np.abs(g0), np.abs(g1), np.abs(g2)
+        H = tuple(t[:, :6].reshape(-1, 2, 3) for t in Ht)
+        m = tuple(t[:, 6:] for t in Ht)
         hh = h[:, None]
-        h = h[:, None, None]
-        outer = lambda n, g: n[:, :, None] * g[:, None, :]  # noqa: E731
-        centre = H0[:, :, :2] + outer(n0, g0)
-        Y1 = H1[:, :, :2] + outer(n1, g0) + outer(n0, g1)
-        g_max = G0 + hh * (G1 + hh * (G2 + hh * Eg))
-        n_poly = N0 + hh * (N1 + hh * N2)
-        second = np.abs(H2[:, :, :2]) + outer(N2, G0) + outer(N1, G1) + outer(N0, G2)
-        third = (
-            EH[:, :, :2]
-            + outer(N1, G2)
-            + outer(N2, G1)
-            + h * outer(N2, G2)
-            + outer(En, g_max)
-            + outer(n_poly, Eg)
-        )
-        eps_h = self.accuracy
-        acc = eps_h * (1.0 + g_max + eps_g)[:, None, :] + outer(n_poly + hh**3 * En, eps_g)
-        radius = h * (np.abs(Y1) + h * (second + h * third)) + 2.0 * acc
-        return centre, radius
+        Y0 = tuple(t[:, :, :2] for t in H)
+        n = tuple(t[:, :, 2, None] for t in H)
+        g = tuple(t[:, None, :] for t in gt)
+        prod = _product_terms(n, g, self.accuracy, eps_g[:, None, :], hh[:, :, None])
+        centre, radius = _sum_terms(Y0, prod, self.accuracy, hh[:, :, None])
+        # det Y: m₁₂ plus v·g with v = (−m₂₃, m₁₃); the remainder bounds are moduli.
+        v = (*(np.stack([-t[:, 2], t[:, 1]], axis=-1) for t in m[:3]), m[3][:, [2, 1]])
+        m12 = tuple(t[:, 0] for t in m)
+        dprod = tuple(x.sum(axis=-1) for x in _product_terms(v, gt, self.minor_accuracy, eps_g, hh))
+        det, det_radius = _sum_terms(m12, dprod, self.minor_accuracy, h)
+        return _det_bound(centre, radius, det, det_radius)
 
     def _regulator_terms(self, p: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
         terms = []
@@ -407,35 +605,36 @@ class FactoredModalForm:
     def _accuracy(self, p: NDArray) -> NDArray:
         return np.stack([self.regulator_accuracy[j][p] for j in (0, 1)], axis=-1)
 
-    def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
-        """Centre value and entrywise radius of Y(jω) over ω ∈ [lo, hi], per interval.
+    def _shared_residues(self) -> NDArray:
+        """H's residues and its minors', shape (N, 9)."""
+        return np.concatenate([self.residues.reshape(-1, 6), self.minor_residues], axis=1)
+
+    def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> IntervalBound:
+        """Centre value and entrywise radius of Y(jω) and det Y(jω) over ω ∈ [lo, hi].
 
         As :meth:`ModalForm.interval`; H's terms are computed once per distinct interval.
         """
         ulo, uhi, inverse = _unique_intervals(lo, hi)
-        R = self.residues.reshape(-1, 6)
-        Ht = tuple(t.reshape(-1, 2, 3)[inverse] for t in _modal_terms(self.poles, R, ulo, uhi))
+        Ht = tuple(t[inverse] for t in _modal_terms(self.poles, self._shared_residues(), ulo, uhi))
         gt = self._regulator_terms(p, lo, hi)
         return self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi - lo))
 
-    def grid_interval(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
-        """As :meth:`interval` for the same intervals on every two-port; (P, n, 2, 2)."""
+    def grid_interval(self, lo: NDArray, hi: NDArray) -> IntervalBound:
+        """As :meth:`interval` for the same intervals on every two-port (rows two-port-major)."""
         P, n = self.size, lo.size
-        R = self.residues.reshape(-1, 6)
         Ht = tuple(
-            np.tile(t.reshape(-1, 2, 3), (P, 1, 1)) for t in _modal_terms(self.poles, R, lo, hi)
+            np.tile(t, (P, 1)) for t in _modal_terms(self.poles, self._shared_residues(), lo, hi)
         )
         p = np.repeat(np.arange(P), n)
         lo_k, hi_k = np.tile(lo, P), np.tile(hi, P)
         gt = self._regulator_terms(p, lo_k, hi_k)
-        centre, radius = self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi_k - lo_k))
-        return centre.reshape(P, n, 2, 2), radius.reshape(P, n, 2, 2)
+        return self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi_k - lo_k))
 
-    def tail(self, lo: NDArray, p: NDArray) -> tuple[NDArray, NDArray]:
+    def tail(self, lo: NDArray, p: NDArray) -> IntervalBound:
         """Value at s = ∞ and radius of s·Y(s) over s = jω, ω ∈ [Ω, ∞).
 
         s Y = s Y₀ + (s n) gᵀ with s H bounded as in :meth:`ModalForm.tail` and
-        |g_j(jω) − d_j| ≤ Σᵢ |Rᵢ| / dᵢ, dᵢ = min_{ω ≥ Ω} |jω − λᵢ|.
+        |g_j(jω) − d_j| ≤ Σᵢ |Rᵢ| / dᵢ, dᵢ = min_{ω ≥ Ω} |jω − λᵢ|; det(s Y) from the entries.
         """
         lam, R = self.poles, self.residues.reshape(-1, 6)
         cab = np.abs((lam + 0j) @ R)
@@ -463,7 +662,7 @@ class FactoredModalForm:
             + n_r[:, :, None] * np.abs(dg)[:, None, :]
             + n_r[:, :, None] * rg[:, None, :]
         )
-        return centre.astype(complex), radius
+        return _det_bound(centre.astype(complex), radius)
 
 
 def hull_rectangle(
@@ -535,13 +734,11 @@ def _min_modulus(y: NDArray, d: NDArray, rect: tuple[NDArray, NDArray, NDArray])
     return np.where(d != 0, np.nan_to_num(exact, nan=0.0), np.abs(y)) * (1.0 - 1e-12)
 
 
-def excluded(
-    centre: NDArray, radius: NDArray, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]
-) -> NDArray:
+def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]) -> NDArray:
     """Whether f = 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e ≠ 0 for every Y and Z allowed.
 
-    Y lies entrywise within ``radius`` of ``centre``; Z_o, Z_e lie in the rectangles ``ro``
-    and ``re``. A zero implies |f(centre, Z)| ≤ ρ with
+    Y_oo, Y_ee and det Y lie within their radii of the centre values (``bound``); Z_o, Z_e lie
+    in the rectangles ``ro`` and ``re``. A zero implies |f(centre, Z)| ≤ ρ with
     ρ = r_oo |Z_o| + r_ee |Z_e| + r_det |Z_o||Z_e|, hence
     N(Z_o) = −(1 + Y_oo Z_o)/(Y_ee + det Y Z_o) within ρ/|β| of R_e, β = Y_ee + det Y Z_o
     (and symmetrically). Where |β| < β₀, |f| ≥ |1 + Y_oo z*| − |Y_oo| β₀/|det Y| − β₀ max|Z_e|
@@ -550,8 +747,8 @@ def excluded(
 
     Parameters
     ----------
-    centre : ndarray, shape (n, 2, 2), complex
-    radius : ndarray, shape (n, 2, 2)
+    bound : IntervalBound
+        n rows.
     ro, re : tuple of ndarray
         (centre, a, b) of the operator's and the environment's rectangles, shape (n,).
 
@@ -559,18 +756,8 @@ def excluded(
     -------
     ndarray of bool, shape (n,)
     """
-    y1, y2 = centre[:, 0, 0], centre[:, 1, 1]
-    y3 = y1 * y2 - centre[:, 0, 1] * centre[:, 1, 0]
-    r = radius
-    a = np.abs(centre)
-    r_det = (
-        r[:, 0, 0] * a[:, 1, 1]
-        + a[:, 0, 0] * r[:, 1, 1]
-        + r[:, 0, 0] * r[:, 1, 1]
-        + r[:, 0, 1] * a[:, 1, 0]
-        + a[:, 0, 1] * r[:, 1, 0]
-        + r[:, 0, 1] * r[:, 1, 0]
-    )
+    y1, y2, y3 = bound.centre[:, 0, 0], bound.centre[:, 1, 1], bound.det
+    r, r_det = bound.radius, bound.det_radius
     reach_o = np.abs(ro[0]) + np.hypot(ro[1], ro[2])
     reach_e = np.abs(re[0]) + np.hypot(re[1], re[2])
     rho = r[:, 0, 0] * reach_o + r[:, 1, 1] * reach_e + r_det * reach_o * reach_e
@@ -750,13 +937,13 @@ def _excluded_grid(
     for start in range(0, P, rows):
         sl = slice(start, start + rows)
         sub = form.subset(np.arange(P)[sl])
-        centre, radius = sub.grid_interval(grid[:-1], grid[1:])
-        k = centre.shape[0]
+        bound = sub.grid_interval(grid[:-1], grid[1:])
+        k = sub.size
         kappa = np.repeat(threshold[sl], n)
         lo, hi = np.tile(grid[:-1], k), np.tile(grid[1:], k)
         ro = hull_rectangle(operator, kappa, lo, hi)
         re = hull_rectangle(environment, kappa, lo, hi)
-        out[sl] = excluded(centre.reshape(-1, 2, 2), radius.reshape(-1, 2, 2), ro, re).reshape(k, n)
+        out[sl] = excluded(bound, ro, re).reshape(k, n)
     return out
 
 
@@ -774,10 +961,10 @@ def _excluded_intervals(
     for start in range(0, lo.size, BLOCK):
         sl = slice(start, start + BLOCK)
         kappa = threshold[p[sl]]
-        centre, radius = form.interval(lo[sl], hi[sl], p[sl])
+        bound = form.interval(lo[sl], hi[sl], p[sl])
         ro = hull_rectangle(operator, kappa, lo[sl], hi[sl])
         re = hull_rectangle(environment, kappa, lo[sl], hi[sl])
-        out[sl] = excluded(centre, radius, ro, re)
+        out[sl] = excluded(bound, ro, re)
     return out
 
 
@@ -793,7 +980,6 @@ def _excluded_tail(
     if not lo.size:
         return np.zeros(0, dtype=bool)
     kappa = threshold[p]
-    centre, radius = form.tail(lo, p)
     ro = tail_rectangle(operator, kappa, lo)
     re = tail_rectangle(environment, kappa, lo)
-    return excluded(centre, radius, ro, re)
+    return excluded(form.tail(lo, p), ro, re)

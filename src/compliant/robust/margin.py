@@ -11,6 +11,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import control
@@ -100,7 +101,7 @@ D_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class _Problem:
-    Y: NDArray  # (..., n_omega, 2, 2)
+    grid_response: Callable[[], NDArray]  # () -> Y on omega, (..., n_omega, 2, 2)
     omega: NDArray
     response_at: object  # callable ω of shape (..., k) -> (..., k, 2, 2), or None
     realization: tuple[NDArray, NDArray, NDArray] | None
@@ -110,6 +111,18 @@ class _Problem:
     modal_form: object = None
     # callable: () -> the two-ports' ZeroExpansion (flat batch), or None
     expansion: object = None
+
+    @cached_property
+    def Y(self) -> NDArray:
+        """The response on ``omega``, computed when first needed."""
+        return self.grid_response()
+
+    @property
+    def batch(self) -> tuple[int, ...]:
+        """Batch shape of the two-ports (from the realization, without computing Y)."""
+        if self.realization is None:
+            return self.Y.shape[:-3]
+        return np.broadcast_shapes(*(x.shape[:-2] for x in self.realization))
 
 
 def _lti_realization(sys: control.LTI) -> control.StateSpace:
@@ -177,8 +190,28 @@ def _modal_form(prob: _Problem, index: NDArray, omega: NDArray) -> ModalForm | F
     return ModalForm.from_realization(A, B, C, omega, prob.Y.reshape(n, omega.size, 2, 2)[index])
 
 
-#: Starts of the certified search per decade above the grid's first frequency.
+#: Starts of the certified search per decade from the grid's first frequency.
 START_STEPS = 4
+#: Decades below the grid's first frequency where the search may start when the expansion at
+#: s = 0 decides only a band below the grid.
+START_DECADES_BELOW = 6
+
+
+#: Density of the first intervals of the certified search (per decade, at most): bisection
+#: refines them where needed, and wide intervals far from the critical frequency cost less.
+SEED_DENSITY = 12.5
+
+
+def _seed_intervals(omega: NDArray) -> NDArray:
+    """Ends of the first intervals: the grid thinned to at most :data:`SEED_DENSITY` points
+    per decade, keeping its first and last frequency."""
+    keep = [0]
+    step = 10.0 ** (1.0 / SEED_DENSITY) * (1.0 - 1e-9)
+    for i in range(1, omega.size - 1):
+        if omega[i] >= omega[keep[-1]] * step:
+            keep.append(i)
+    keep.append(omega.size - 1)
+    return omega[keep]
 
 
 def _certified_search(
@@ -198,12 +231,10 @@ def _certified_search(
 
     f has no zero on jω, 0 < ω ≤ ω_L (``low``, from :meth:`ZeroEnd.band` at the search's
     first threshold, valid for every lower one), so the interval search starts at ω_s: the
-    grid's first frequency times the largest power of 10^{1/START_STEPS} that keeps
-    ω_s ≤ ω_L (groups of two-ports, each searched from its own start), or the grid's first
-    frequency when ω_L lies below it. This matters for a two-port with a pole at s = 0 (an
-    integrating regulator): there Y's entries vary like 1/ω while det Y stays finite, and the
-    interval bound of det Y taken entry by entry (:func:`compliant.robust.certify.excluded`)
-    cannot exclude intervals much below the first non-zero pole of the two-port.
+    grid's first frequency times the largest power of 10^{1/START_STEPS} (positive or, down
+    to :data:`START_DECADES_BELOW` decades, negative) that keeps ω_s ≤ ω_L, in groups of
+    two-ports each searched from its own start. Where ω_L = 0 the search starts at the grid's
+    first frequency and the band below it is not covered.
 
     Parameters
     ----------
@@ -228,8 +259,10 @@ def _certified_search(
     """
     w0 = float(omega[0])
     limit = np.floor(START_STEPS * np.log10(omega[-2] / w0)) if omega.size > 2 else 0.0
-    steps = np.floor(START_STEPS * np.log10(np.clip(low, w0, None) / w0))
-    w_start = w0 * 10.0 ** (np.minimum(steps, max(limit, 0.0)) / START_STEPS)
+    with np.errstate(divide="ignore"):
+        steps = np.floor(START_STEPS * np.log10(np.where(low > 0, low, w0) / w0))
+    steps = np.clip(steps, -START_STEPS * START_DECADES_BELOW, max(limit, 0.0))
+    w_start = w0 * 10.0 ** (steps / START_STEPS)
     gaps = np.broadcast_to(np.asarray(gap, dtype=float), start.shape)
     P = index.size
     out = {
@@ -242,9 +275,10 @@ def _certified_search(
             ("intervals", int),
         )
     }
+    seeds = _seed_intervals(omega)
     for ws in np.unique(w_start):
         g = np.flatnonzero(w_start == ws)
-        grid = omega if ws == w0 else np.concatenate([[ws], omega[omega > ws * (1 + 1e-12)]])
+        grid = seeds if ws == w0 else np.concatenate([[ws], seeds[seeds > ws * (1 + 1e-12)]])
         form = _modal_form(prob, index[g], omega)
 
         def bracket(
@@ -276,7 +310,7 @@ def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Proble
 
         delayed = twoport.delay > 0
         return _Problem(
-            twoport.axis_response(omega, axis),
+            lambda: twoport.axis_response(omega, axis),
             omega,
             response_at,
             twoport.axis_realization(axis),
@@ -304,7 +338,7 @@ def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Proble
         def response_at(w: NDArray) -> NDArray:
             return state_space_response(A, B, C, w.ravel()).reshape(*w.shape, 2, 2)
 
-        return _Problem(Y, omega, response_at, (A, B, C), "poles", True)
+        return _Problem(lambda: Y, omega, response_at, (A, B, C), "poles", True)
     raise ParameterError(
         "twoport must be a TwoPort, a python-control 2x2 StateSpace or TransferFunction, a "
         f"FrequencyResponse or FrequencyResponseData; got {type(twoport).__name__}"
@@ -578,7 +612,7 @@ def robust_stability_margin(
                 "a frequency-response input needs nominal_stable: the margin is "
                 "meaningless without a stable nominal loop"
             )
-        prob = _Problem(fr.data, w, None, None, "stated", False)
+        prob = _Problem(lambda: fr.data, w, None, None, "stated", False)
         stable = np.broadcast_to(np.asarray(nominal_stable, dtype=bool), fr.batch_shape)
         notes.append(
             "a frequency response cannot be searched between or beyond its grid, nor at s = 0"
@@ -794,12 +828,12 @@ def complementary_stability(
 ) -> bool | NDArray:
     """Whether the margin is ≥ 1 (eq. 2.11), decided over all frequencies.
 
-    Stable nominal loop, no zero of det(I + Y Z) on the unscaled boxes at any frequency in
-    [ε, ∞) — the grid's points tested exactly, the rest excluded by the certified interval
-    search at κ = 1, which starts where the expansion at s = 0 stops deciding the low band
-    (the band then reaches down to 0; docs/robust.md, "Integrating regulators") — no real
-    pole through s = 0, none through ∞, and no mass reaching zero inside the boxes. Points
-    the search cannot close (a margin of exactly 1 to floating-point resolution) count as not
+    Stable nominal loop, no zero of det(I + Y Z) on the unscaled boxes at any frequency
+    ω > 0 — the band (0, ω_L] decided by the expansion at s = 0 (docs/robust.md, "Integrating
+    regulators"), every interval above it excluded by the certified interval search at κ = 1
+    (the grid only seeds the intervals) — no real pole through s = 0, none through ∞, and no
+    mass reaching zero inside the boxes. Points the search cannot close (a margin of exactly 1
+    to floating-point resolution, or a low band the expansion does not decide) count as not
     complementary stable.
 
     Parameters
@@ -825,21 +859,11 @@ def complementary_stability(
             "robust_stability_margin, which states what it could check"
         )
     stable, _, zero_end = nominal_loop(prob.realization, operator, environment, _expansion(prob))
-    batch = prob.Y.shape[:-3]
-    n = int(np.prod(batch))
-    wi = np.tile(np.arange(w.size), n)
-    ro, re = operator.rectangle(w), environment.rectangle(w)
-    zero = zero_exists(
-        prob.Y.reshape(-1, 2, 2),
-        tuple(r[wi] for r in ro),
-        tuple(r[wi] for r in re),
-        np.ones(wi.size),
-    ).reshape(*batch, w.size)
+    batch = prob.batch
     kappa0 = zero_end.kappa(operator, environment)
     kappa_inf = _infinite_frequency(prob.realization, operator, environment, batch)
     cap = min(operator.mass_limit, environment.mass_limit)
-    out = np.broadcast_to(stable, batch) & ~zero.any(axis=-1)
-    out &= (kappa0 >= 1.0) & (kappa_inf >= 1.0) & (cap >= 1.0)
+    out = np.broadcast_to(stable, batch) & (kappa0 >= 1.0) & (kappa_inf >= 1.0) & (cap >= 1.0)
     todo = np.flatnonzero(out.ravel())
     if todo.size:
 
@@ -853,7 +877,7 @@ def complementary_stability(
             return np.zeros(points.size), np.where(z, 1.0 - 1e-3, np.inf)
 
         tol = 1e-9
-        cs, _ = _certified_search(
+        cs, covered = _certified_search(
             prob,
             todo,
             w,
@@ -866,9 +890,10 @@ def complementary_stability(
             stop_below=1.0,
             widen=False,
         )
-        # A two-port the search cannot close (margin within rounding of 1) counts as not
-        # complementary stable: the verdict never errs on the optimistic side.
-        verdict = cs.certified & (cs.upper >= 1.0)
+        # A two-port the search cannot close (margin within rounding of 1), or whose band
+        # below the search's start is not decided, counts as not complementary stable: the
+        # verdict never errs on the optimistic side.
+        verdict = cs.certified & (cs.upper >= 1.0) & covered
         flat_out = out.ravel().copy()
         flat_out[todo] = verdict
         out = flat_out.reshape(batch)

@@ -83,8 +83,14 @@ def test_factored_bounds_hold_and_match_the_generic_form(robot, name):
         assert np.all(np.abs(Y - centre) <= radius * (1 + 1e-9) + 1e-15)
         det = Y[:, 0, 0] * Y[:, 1, 1] - Y[:, 0, 1] * Y[:, 1, 0]
         rounding = 4e-16 * (np.abs(Y[:, 0, 0] * Y[:, 1, 1]) + np.abs(Y[:, 0, 1] * Y[:, 1, 0]))
+        # The first-order decomposition: q(ω) = q_c + t·step + e, |e| ≤ rest, t ∈ [−1, 1].
+        t = (w - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+        q = np.stack([Y[:, 0, 0], Y[:, 1, 1], det], axis=-1)
         for b in (bound, generic_bound):
             assert np.all(np.abs(det - b.det) <= b.det_radius * (1 + 1e-9) + rounding + 1e-15)
+            qc = np.stack([b.centre[:, 0, 0], b.centre[:, 1, 1], b.det], axis=-1)
+            slack = np.stack([np.zeros(n), np.zeros(n), rounding], axis=-1) + 1e-15
+            assert np.all(np.abs(q - qc - t[:, None] * b.step) <= b.rest * (1 + 1e-9) + slack)
     # det Y from the minors of H keeps det Y's cancellations: much tighter than the entries'.
     entries = entrywise_det_radius(centre, radius)
     big = entries > 1e-9 * np.abs(bound.det).max()

@@ -13,7 +13,7 @@ from compliant.robust import (
     zero_in_rectangles,
     zero_witness,
 )
-from compliant.robust.exact import Rectangle
+from compliant.robust.exact import Rectangle, zero_possible
 from compliant.twoport import OuterLoop, TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
@@ -297,3 +297,21 @@ def test_exact_zero_test_against_sampling():
         r = np.maximum(np.abs((zm - co[i]).real) / ao[i], np.abs((zm - co[i]).imag) / bo[i])
         if r.min() <= 0.98:
             assert hit[i]
+
+
+def test_prefilter_never_rejects_a_zero():
+    """zero_possible (disk images against the rectangles, both ways) decides exactly as the
+    exact test on 200,000 random problems, thin and wide rectangles alike."""
+    rng = np.random.default_rng(11)
+    n = 200_000
+
+    def c(scale=1.0):
+        return scale * (rng.normal(size=n) + 1j * rng.normal(size=n))
+
+    yoo, yee, det, co, ce = c(), c(), c(0.3), c(2.0), c(2.0)
+    ao, ae = 10 ** rng.uniform(-2, 0.5, n), 10 ** rng.uniform(-2, 0.5, n)
+    bo, be = 10 ** rng.uniform(-2, 0.5, n), 10 ** rng.uniform(-2, 0.5, n)
+    ro, re = Rectangle(co, ao, bo), Rectangle(ce, ae, be)
+    exact = zero_in_rectangles(yoo, yee, det, ro, re)
+    assert 0.05 < exact.mean() < 0.95
+    np.testing.assert_array_equal(zero_possible(yoo, yee, det, ro, re), exact)

@@ -79,12 +79,20 @@ class IntervalBound(NamedTuple):
         Bound on |det Y(jω) − det| over the interval. det Y's own modal form keeps the
         cancellations of det Y that the entries' moduli lose (and the rounding of det(centre)
         when det Y is far below the products of the entries).
+    step : ndarray, shape (n, 3), complex
+        First-order change of (Y_oo, Y_ee, det Y) at the interval's ends: over the interval
+        q(ω) = q_c + t·step + e with t = (ω − ω_c)/h ∈ [−1, 1] real (h the half-width).
+    rest : ndarray, shape (n, 3)
+        Bound on |e|, the remainder beyond first order (and the forms' checked accuracy);
+        |step| + rest is the radius of Y_oo, Y_ee and det Y.
     """
 
     centre: NDArray
     radius: NDArray
     det: NDArray
     det_radius: NDArray
+    step: NDArray
+    rest: NDArray
 
 
 def minor_residues(
@@ -140,32 +148,61 @@ def entrywise_det_radius(centre: NDArray, radius: NDArray) -> NDArray:
     plus the rounding of det2 itself, 4ε (|Y_oo Y_ee| + |Y_oe Y_eo|): det Y can be far smaller
     than the products it is computed from. Shapes (n, 2, 2) → (n,).
     """
-    r, a = radius, np.abs(centre)
+    zero = np.zeros(centre.shape, dtype=complex)
+    return _entrywise_det(centre, zero, radius)[2]
+
+
+def _entrywise_det(c: NDArray, s: NDArray, q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """det Y for Y = c + t·s + e entrywise (|t| ≤ 1 real, |e| ≤ q): (det c, step, rest).
+
+    y_a y_b = c_a c_b + t (s_a c_b + c_a s_b) + t² s_a s_b + e_a (c_b + t s_b) + e_b y_a, so the
+    remainder of det = y₁₁ y₂₂ − y₁₂ y₂₁ beyond t·step is at most |s₁₁ s₂₂ − s₁₂ s₂₁| plus the
+    e-terms in moduli, plus the rounding of det c.
+    """
+    a, m = np.abs(c), np.abs(s)
+    step = (s[:, 0, 0] * c[:, 1, 1] + c[:, 0, 0] * s[:, 1, 1]) - (
+        s[:, 0, 1] * c[:, 1, 0] + c[:, 0, 1] * s[:, 1, 0]
+    )
+
+    def pair(i: tuple[int, int], j: tuple[int, int]) -> NDArray:
+        qa, qb = q[:, i[0], i[1]], q[:, j[0], j[1]]
+        return qa * (a[:, j[0], j[1]] + m[:, j[0], j[1]]) + qb * (
+            a[:, i[0], i[1]] + m[:, i[0], i[1]] + qa
+        )
+
     products = a[:, 0, 0] * a[:, 1, 1] + a[:, 0, 1] * a[:, 1, 0]
-    return (
-        r[:, 0, 0] * a[:, 1, 1]
-        + a[:, 0, 0] * r[:, 1, 1]
-        + r[:, 0, 0] * r[:, 1, 1]
-        + r[:, 0, 1] * a[:, 1, 0]
-        + a[:, 0, 1] * r[:, 1, 0]
-        + r[:, 0, 1] * r[:, 1, 0]
+    rest = (
+        np.abs(s[:, 0, 0] * s[:, 1, 1] - s[:, 0, 1] * s[:, 1, 0])
+        + pair((0, 0), (1, 1))
+        + pair((0, 1), (1, 0))
         + 4.0 * np.finfo(float).eps * products
     )
+    return det2(c), step, rest
 
 
 def _det_bound(
-    centre: NDArray, radius: NDArray, own: NDArray | None = None, own_radius: NDArray | None = None
+    centre: NDArray,
+    step: NDArray,
+    rest: NDArray,
+    own: tuple[NDArray, NDArray, NDArray] | None = None,
 ) -> IntervalBound:
-    """:class:`IntervalBound` from Y's bound and, optionally, det Y's own modal form (``own``
-    at the centre, within ``own_radius`` over the interval): per row, the enclosure of det Y
-    with the smaller radius."""
-    det = det2(centre)
-    entries = entrywise_det_radius(centre, radius)
-    if own is None:
-        return IntervalBound(centre, radius, det, entries)
-    better = np.isfinite(own_radius) & (own_radius < entries)
+    """:class:`IntervalBound` from Y = centre + t·step + e (|e| ≤ rest) entrywise and,
+    optionally, det Y's own modal form ``own`` = (centre value, step, rest): per row, the
+    enclosure of det Y with the smaller radius."""
+    det, d_step, d_rest = _entrywise_det(centre, step, rest)
+    if own is not None:
+        o_det, o_step, o_rest = own
+        better = np.isfinite(o_rest) & (np.abs(o_step) + o_rest < np.abs(d_step) + d_rest)
+        det = np.where(better, o_det, det)
+        d_step = np.where(better, o_step, d_step)
+        d_rest = np.where(better, o_rest, d_rest)
     return IntervalBound(
-        centre, radius, np.where(better, own, det), np.where(better, own_radius, entries)
+        centre,
+        np.abs(step) + rest,
+        det,
+        np.abs(d_step) + d_rest,
+        np.stack([step[:, 0, 0], step[:, 1, 1], d_step], axis=-1),
+        np.stack([rest[:, 0, 0], rest[:, 1, 1], d_rest], axis=-1),
     )
 
 
@@ -276,31 +313,32 @@ class ModalForm:
         R = np.concatenate(
             [self.residues[p].reshape(p.size, -1, 4), self.det_residues[p][..., None]], axis=-1
         )
-        centre, radius = _interval_sums(lam, R, lo[:, None, None], hi[:, None, None])
-        return self._bound(centre[:, 0], radius[:, 0], self.accuracy[p], self.det_accuracy[p])
+        sums = _interval_sums(lam, R, lo[:, None, None], hi[:, None, None])
+        return self._bound(*(x[:, 0] for x in sums), self.accuracy[p], self.det_accuracy[p])
 
     def grid_interval(self, lo: NDArray, hi: NDArray) -> IntervalBound:
         """As :meth:`interval` for the same intervals on every two-port (rows two-port-major)."""
         P, n = self.poles.shape[0], lo.size
         lam = self.poles[:, None, :]
         R = np.concatenate([self.residues.reshape(P, -1, 4), self.det_residues[..., None]], axis=-1)
-        centre, radius = _interval_sums(lam, R, lo[None, :, None], hi[None, :, None])
-        rep = lambda x: np.repeat(x, n)  # noqa: E731
+        sums = _interval_sums(lam, R, lo[None, :, None], hi[None, :, None])
         return self._bound(
-            centre.reshape(P * n, 5),
-            radius.reshape(P * n, 5),
-            rep(self.accuracy),
-            rep(self.det_accuracy),
+            *(x.reshape(P * n, 5) for x in sums),
+            np.repeat(self.accuracy, n),
+            np.repeat(self.det_accuracy, n),
         )
 
     @staticmethod
-    def _bound(centre: NDArray, radius: NDArray, acc: NDArray, det_acc: NDArray) -> IntervalBound:
+    def _bound(
+        centre: NDArray, step: NDArray, rest: NDArray, acc: NDArray, det_acc: NDArray
+    ) -> IntervalBound:
         """Rows (Y entries, det Y) of the interval sums, with twice the checked accuracies."""
+        entries = lambda x: x[:, :4].reshape(-1, 2, 2)  # noqa: E731
         return _det_bound(
-            centre[:, :4].reshape(-1, 2, 2),
-            radius[:, :4].reshape(-1, 2, 2) + 2.0 * acc[:, None, None],
-            centre[:, 4],
-            radius[:, 4] + 2.0 * det_acc,
+            entries(centre),
+            entries(step),
+            entries(rest) + 2.0 * acc[:, None, None],
+            (centre[:, 4], step[:, 4], rest[:, 4] + 2.0 * det_acc),
         )
 
     def tail(self, lo: NDArray, p: NDArray) -> IntervalBound:
@@ -319,25 +357,30 @@ class ModalForm:
         mismatch = np.abs(self.feedthrough[p] - R.sum(axis=1))
         radius = (cab + rest) / lo[:, None, None] + mismatch
         radius = radius + 2.0 * (self.accuracy[p] * lo)[:, None, None]
-        return _det_bound(self.feedthrough[p].astype(complex), radius)
+        centre = self.feedthrough[p].astype(complex)
+        return _det_bound(centre, np.zeros_like(centre), radius)
 
 
-def _interval_sums(lam: NDArray, R: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, NDArray]:
-    """Centre and radius sums of :meth:`ModalForm.interval` as batched matrix products.
+def _interval_sums(
+    lam: NDArray, R: NDArray, lo: NDArray, hi: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """Centre, first-order step and remainder of :meth:`ModalForm.interval` as batched matrix
+    products.
 
-    ``lam`` (B, 1, N), ``R`` (B, N, 4), ``lo``/``hi`` broadcasting to (B, n, 1).
+    ``lam`` (B, 1, N), ``R`` (B, N, m), ``lo``/``hi`` broadcasting to (B, n, 1); the step is
+    h·(−j Σ Rᵢ/aᵢ²), the remainder h² |Σ Rᵢ/aᵢ³| + h³ Σ |Rᵢ|/(|aᵢ|³ dist(λᵢ, jI)).
     """
     wc = 0.5 * (lo + hi)
     h = 0.5 * (hi - lo)
     inv = 1.0 / (1j * wc - lam)
     inv2 = inv * inv
     centre = inv @ R
-    first = np.abs(inv2 @ R)
+    step = -1j * h * (inv2 @ R)
     second = np.abs((inv2 * inv) @ R)
     gap = np.maximum(np.maximum(lo - lam.imag, lam.imag - hi), 0.0)
     mod = np.abs(inv)
     rest = ((mod * mod * mod) / np.hypot(lam.real, gap)) @ np.abs(R)
-    return centre, h * first + h * h * second + h * h * h * rest
+    return centre, step, h * h * (second + h * rest)
 
 
 def _modal_terms(
@@ -419,13 +462,13 @@ def _product_terms(
 
 def _sum_terms(
     base: tuple[NDArray, ...], prod: tuple[NDArray, ...], eps_base: float, h: NDArray
-) -> tuple[NDArray, NDArray]:
-    """Centre and radius of base + product over |δ| ≤ h: the Taylor coefficients are added
-    before the modulus; twice the accuracies are added to the radius."""
+) -> tuple[NDArray, NDArray, NDArray]:
+    """Centre, first-order step and remainder of base + product over |δ| ≤ h: the Taylor
+    coefficients are added before the modulus; twice the accuracies join the remainder."""
     b0, b1, b2, Eb = base
     p0, p1, p2, third, accuracy = prod
-    radius = h * (np.abs(b1 + p1) + h * (np.abs(b2 + p2) + h * (Eb + third)))
-    return b0 + p0, radius + 2.0 * (eps_base + accuracy)
+    rest = h * h * (np.abs(b2 + p2) + h * (Eb + third))
+    return b0 + p0, h * (b1 + p1), rest + 2.0 * (eps_base + accuracy)
 
 
 @dataclass(frozen=True)
@@ -586,13 +629,13 @@ class FactoredModalForm:
         n = tuple(t[:, :, 2, None] for t in H)
         g = tuple(t[:, None, :] for t in gt)
         prod = _product_terms(n, g, self.accuracy, eps_g[:, None, :], hh[:, :, None])
-        centre, radius = _sum_terms(Y0, prod, self.accuracy, hh[:, :, None])
+        centre, step, rest = _sum_terms(Y0, prod, self.accuracy, hh[:, :, None])
         # det Y: m₁₂ plus v·g with v = (−m₂₃, m₁₃); the remainder bounds are moduli.
         v = (*(np.stack([-t[:, 2], t[:, 1]], axis=-1) for t in m[:3]), m[3][:, [2, 1]])
         m12 = tuple(t[:, 0] for t in m)
         dprod = tuple(x.sum(axis=-1) for x in _product_terms(v, gt, self.minor_accuracy, eps_g, hh))
-        det, det_radius = _sum_terms(m12, dprod, self.minor_accuracy, h)
-        return _det_bound(centre, radius, det, det_radius)
+        own = _sum_terms(m12, dprod, self.minor_accuracy, h)
+        return _det_bound(centre, step, rest, own)
 
     def _regulator_terms(self, p: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
         terms = []
@@ -662,7 +705,8 @@ class FactoredModalForm:
             + n_r[:, :, None] * np.abs(dg)[:, None, :]
             + n_r[:, :, None] * rg[:, None, :]
         )
-        return _det_bound(centre.astype(complex), radius)
+        centre = centre.astype(complex)
+        return _det_bound(centre, np.zeros_like(centre), radius)
 
 
 def hull_rectangle(
@@ -715,6 +759,14 @@ def tail_rectangle(
     return _floored(centre, 0.5 * (re_hi - re_lo), 0.5 * (im_hi - im_lo))
 
 
+def _vertices(rect: tuple[NDArray, ...]) -> NDArray:
+    """The four corners of rectangles (centre, a, b), shape (n, 4)."""
+    centre, a, b = rect
+    sa = np.array([-1.0, -1.0, 1.0, 1.0])
+    sb = np.array([-1.0, 1.0, -1.0, 1.0])
+    return centre[:, None] + sa * a[:, None] + 1j * sb * b[:, None]
+
+
 def _floored(centre: NDArray, a: NDArray, b: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     floor = WIDTH_FLOOR * np.abs(centre)
     return centre, np.maximum(a, floor), np.maximum(b, floor)
@@ -737,9 +789,12 @@ def _min_modulus(y: NDArray, d: NDArray, rect: tuple[NDArray, NDArray, NDArray])
 def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, ...]) -> NDArray:
     """Whether f = 1 + Y_oo Z_o + Y_ee Z_e + det(Y) Z_o Z_e ≠ 0 for every Y and Z allowed.
 
-    Y_oo, Y_ee and det Y lie within their radii of the centre values (``bound``); Z_o, Z_e lie
-    in the rectangles ``ro`` and ``re``. A zero implies |f(centre, Z)| ≤ ρ with
-    ρ = r_oo |Z_o| + r_ee |Z_e| + r_det |Z_o||Z_e|, hence
+    Over the interval (Y_oo, Y_ee, det Y) = centre + t·step + e with t ∈ [−1, 1] and |e| ≤ rest
+    (``bound``); Z_o, Z_e lie in the rectangles ``ro`` and ``re``. A zero implies
+    |f(centre, Z)| ≤ ρ with ρ = V + q_oo |Z_o| + q_ee |Z_e| + q_det |Z_o||Z_e|, where
+    V = max |s_oo Z_o + s_ee Z_e + s_det Z_o Z_e| is the first-order change, taken at the 16
+    vertex pairs (affine in each impedance, so its modulus is largest at vertices: the terms
+    cancel as they do in f), and the q are the remainders; hence
     N(Z_o) = −(1 + Y_oo Z_o)/(Y_ee + det Y Z_o) within ρ/|β| of R_e, β = Y_ee + det Y Z_o
     (and symmetrically). Where |β| < β₀, |f| ≥ |1 + Y_oo z*| − |Y_oo| β₀/|det Y| − β₀ max|Z_e|
     with z* the pole of N; β₀ is chosen so that this exceeds ρ, and elsewhere R_e is enlarged
@@ -757,10 +812,14 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
     ndarray of bool, shape (n,)
     """
     y1, y2, y3 = bound.centre[:, 0, 0], bound.centre[:, 1, 1], bound.det
-    r, r_det = bound.radius, bound.det_radius
     reach_o = np.abs(ro[0]) + np.hypot(ro[1], ro[2])
     reach_e = np.abs(re[0]) + np.hypot(re[1], re[2])
-    rho = r[:, 0, 0] * reach_o + r[:, 1, 1] * reach_e + r_det * reach_o * reach_e
+    s, q = bound.step, bound.rest
+    zo, ze = _vertices(ro)[:, :, None], _vertices(re)[:, None, :]
+    first = np.abs(s[:, 0, None, None] * zo + ze * (s[:, 1, None, None] + s[:, 2, None, None] * zo))
+    rho = (
+        first.max(axis=(1, 2)) + q[:, 0] * reach_o + q[:, 1] * reach_e + q[:, 2] * reach_o * reach_e
+    )
     out = np.zeros(y1.shape, dtype=bool)
     for swap in (False, True):
         # Enlarge the second rectangle by ρ / min over the first of |y_second + det z|.

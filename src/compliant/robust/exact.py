@@ -133,7 +133,51 @@ def zero_in_rectangles(
     ndarray of bool
         Broadcast shape of the inputs.
     """
-    return _search(y_oo, y_ee, det_y, operator, environment)[0]
+    args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
+    flat = [np.ravel(x) for x in args]
+    n = flat[0].size
+    hit = np.zeros(n, dtype=bool)
+    for start in range(0, n, SEARCH_BLOCK):
+        sl = slice(start, start + SEARCH_BLOCK)
+        y = [x[sl] for x in flat]
+        hit[sl] = _decide_block(*y[:3], Rectangle(*y[3:6]), Rectangle(*y[6:]))
+    return hit.reshape(args[0].shape)
+
+
+def _corners(rect: Rectangle) -> tuple[NDArray, NDArray]:
+    """Corners P (4, n) of rectangles, counter-clockwise from the lower left, and the edge
+    vectors D = P[k+1] − P[k]."""
+    signs = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+    P = rect.center + signs[:, :1] * rect.a + 1j * signs[:, 1:] * rect.b
+    return P, np.roll(P, -1, axis=0) - P
+
+
+def _decide_block(
+    y_oo: NDArray,
+    y_ee: NDArray,
+    det_y: NDArray,
+    operator: Rectangle,
+    environment: Rectangle,
+) -> NDArray:
+    """The decision of :func:`_search_block` without the witness: the crossings are computed
+    only where neither containment holds."""
+    center_e, a_e, b_e = environment
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m_center = -(1.0 + y_ee * center_e) / (y_oo + det_y * center_e)
+    hit = _inside(m_center, *operator)
+    P, D = _corners(operator)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w_p = -(1.0 + y_oo * P) / (y_ee + det_y * P)
+    hit |= _inside(w_p, center_e, a_e, b_e).any(axis=0)
+    rest = np.flatnonzero(~hit)
+    if rest.size:
+        P, D = P[:, rest], D[:, rest]
+        yo, ye, dt = y_oo[rest], y_ee[rest], det_y[rest]
+        found, _ = _arc_crossings(
+            -(1.0 + yo * P), -yo * D, ye + dt * P, dt * D, center_e[rest], a_e[rest], b_e[rest]
+        )
+        hit[rest] = found.reshape(16, -1).any(axis=0)
+    return hit
 
 
 def zero_witness(
@@ -191,9 +235,7 @@ def _search_block(
     hit = _inside(m_center, center_o, a_o, b_o)
     z_o = np.where(hit, m_center, nan)
     z_e = np.where(hit, center_e, nan)
-    signs = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)])
-    P = center_o + signs[:, :1] * a_o + 1j * signs[:, 1:] * b_o  # corners, (4, n)
-    D = np.roll(P, -1, axis=0) - P
+    P, D = _corners(operator)  # (4, n)
     # Containment 2: a corner of R_o maps (through M⁻¹) into R_e; it lies on ∂W.
     with np.errstate(invalid="ignore", divide="ignore"):
         w_p = -(1.0 + y_oo * P) / (y_ee + det_y * P)
@@ -229,31 +271,43 @@ def disks_may_meet(
 
     The disk around R_o maps under N(z) = −(1 + Y_oo z)/(Y_ee + det(Y) z), the Möbius map
     solving f = 0 for Z_e given Z_o, to a disk unless it contains the pole; if that image
-    misses the disk around R_e there is no zero. False means "certainly no zero", True
-    means "test exactly".
+    misses R_e there is no zero. The same with the roles of the ports exchanged. False means
+    "certainly no zero", True means "test exactly".
 
     Parameters
     ----------
     As for :func:`zero_in_rectangles`.
     """
-    (center_o, a_o, b_o), (center_e, a_e, b_e) = operator, environment
-    rho_o = np.hypot(a_o, b_o)
-    rho_e = np.hypot(a_e, b_e)
-    # Z_e = N(Z_o) = −(1 + Y_oo z)/(Y_ee + det z) = α + β/(z − p), p = −Y_ee/det.
+    return _image_may_meet(y_oo, y_ee, det_y, operator, environment) & _image_may_meet(
+        y_ee, y_oo, det_y, environment, operator
+    )
+
+
+def _image_may_meet(
+    y_a: NDArray, y_b: NDArray, det_y: NDArray, source: Rectangle, target: Rectangle
+) -> NDArray:
+    """Whether the image of the disk around ``source`` under z ↦ −(1 + y_a z)/(y_b + det z)
+    may meet the rectangle ``target`` (False: certainly not)."""
+    (center_s, a_s, b_s), (center_t, a_t, b_t) = source, target
+    rho_s = np.hypot(a_s, b_s)
+    # N(z) = −(1 + y_a z)/(y_b + det z) = α + β/(z − p), p = −y_b/det.
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        affine = np.abs(det_y) * (np.abs(center_o) + rho_o) <= 1e-12 * np.abs(y_ee)
-        p = -y_ee / det_y
-        alpha = -y_oo / det_y
-        beta = -(1.0 + y_oo * p) / det_y
-        q = center_o - p
-        gap = np.abs(q) ** 2 - rho_o**2
+        affine = np.abs(det_y) * (np.abs(center_s) + rho_s) <= 1e-12 * np.abs(y_b)
+        p = -y_b / det_y
+        alpha = -y_a / det_y
+        beta = -(1.0 + y_a * p) / det_y
+        q = center_s - p
+        gap = np.abs(q) ** 2 - rho_s**2
         center = alpha + beta * np.conj(q) / gap
-        radius = np.abs(beta) * rho_o / gap
-        center_aff = -(1.0 + y_oo * center_o) / y_ee
-        radius_aff = np.abs(y_oo / y_ee) * rho_o
+        radius = np.abs(beta) * rho_s / gap
+        center_aff = -(1.0 + y_a * center_s) / y_b
+        radius_aff = np.abs(y_a / y_b) * rho_s
         center = np.where(affine, center_aff, center)
         radius = np.where(affine, radius_aff, radius)
-        miss = np.abs(center - center_e) > (radius + rho_e) * (1.0 + 1e-9)
+        d = center - center_t
+        far = np.hypot(np.maximum(np.abs(d.real) - a_t, 0.0), np.maximum(np.abs(d.imag) - b_t, 0.0))
+        slack = 1e-12 * (np.abs(center_t) + np.hypot(a_t, b_t))
+        miss = far > radius * (1.0 + 1e-9) + slack
     return ~(miss & (affine | (gap > 0)))
 
 

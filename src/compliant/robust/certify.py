@@ -884,6 +884,7 @@ def certified_minimum(
     tol: float | NDArray,
     stop_below: float | None = None,
     widen: bool = True,
+    origin: NDArray | None = None,
 ) -> CertifiedSearch:
     """Branch and bound on frequency intervals until no zero can lie below (1 − tol)·upper.
 
@@ -911,6 +912,10 @@ def certified_minimum(
     stop_below : float, optional
         Stop searching a two-port once ``upper`` falls below this value (a classification
         needs no more); its ``certified`` is then False.
+    origin : ndarray, shape (P,), optional
+        Where each two-port's search starts (rad/s, below ``grid[-1]``): its first intervals
+        are [origin, the next grid point] and the grid's intervals above it; the search then
+        covers [origin, ∞). By default every two-port starts at ``grid[0]``.
     """
     P = start.size
     upper = np.asarray(start, dtype=float).copy()
@@ -918,9 +923,15 @@ def certified_minimum(
     unresolved = np.zeros(P, dtype=bool)
     count = np.zeros(P, dtype=int)
     gap = np.broadcast_to(np.asarray(tol, dtype=float), (P,)).copy()
-    lo = np.tile(grid[:-1], P)
-    hi = np.tile(grid[1:], P)
-    p = np.repeat(np.arange(P), grid.size - 1)
+    origin = np.full(P, grid[0]) if origin is None else np.asarray(origin, dtype=float)
+    # Level 0: the grid's intervals above each origin (one shared computation), and the
+    # partial intervals [origin, first grid point above it].
+    on_grid = grid[:-1][None, :] >= origin[:, None] * (1.0 - 1e-12)
+    lo, hi = np.tile(grid[:-1], P)[on_grid.ravel()], np.tile(grid[1:], P)[on_grid.ravel()]
+    p = np.repeat(np.arange(P), grid.size - 1)[on_grid.ravel()]
+    nxt = np.searchsorted(grid, origin * (1.0 + 1e-12), side="right")
+    partial = np.flatnonzero(~np.isin(origin, grid) & (nxt < grid.size))
+    first_lo, first_hi, first_p = origin[partial], grid[nxt[partial]], partial
     tail_p = np.arange(P)
     tail_lo = np.full(P, grid[-1])
     for level in range(MAX_LEVELS):
@@ -942,10 +953,18 @@ def certified_minimum(
         tail_lo, tail_p = tail_lo[~over[tail_p]], tail_p[~over[tail_p]]
         threshold = upper * (1.0 - gap)
         if level == 0:
-            keep = ~_excluded_grid(form, grid, threshold, operator, environment).ravel()
+            excluded_grid = _excluded_grid(form, grid, threshold, operator, environment)
+            keep = ~excluded_grid[p, np.searchsorted(grid, lo)]
+            lo, hi, p = lo[keep], hi[keep], p[keep]
+            alive = ~over[first_p]
+            if stop_below is not None:
+                alive &= upper[first_p] >= stop_below
+            f_lo, f_hi, f_p = first_lo[alive], first_hi[alive], first_p[alive]
+            k = ~_excluded_intervals(form, f_lo, f_hi, f_p, threshold, operator, environment)
+            lo, hi, p = (np.concatenate([a[k], b]) for a, b in ((f_lo, lo), (f_hi, hi), (f_p, p)))
         else:
             keep = ~_excluded_intervals(form, lo, hi, p, threshold, operator, environment)
-        lo, hi, p = lo[keep], hi[keep], p[keep]
+            lo, hi, p = lo[keep], hi[keep], p[keep]
         keep_t = ~_excluded_tail(form, tail_lo, tail_p, threshold, operator, environment)
         tail_lo, tail_p = tail_lo[keep_t], tail_p[keep_t]
         narrow = hi <= lo * (1.0 + MIN_RELATIVE_WIDTH)

@@ -232,9 +232,9 @@ def _certified_search(
     f has no zero on jω, 0 < ω ≤ ω_L (``low``, from :meth:`ZeroEnd.band` at the search's
     first threshold, valid for every lower one), so the interval search starts at ω_s: the
     grid's first frequency times the largest power of 10^{1/START_STEPS} (positive or, down
-    to :data:`START_DECADES_BELOW` decades, negative) that keeps ω_s ≤ ω_L, in groups of
-    two-ports each searched from its own start. Where ω_L = 0 the search starts at the grid's
-    first frequency and the band below it is not covered.
+    to :data:`START_DECADES_BELOW` decades, negative) that keeps ω_s ≤ ω_L, each two-port
+    searched from its own start. Where ω_L = 0 the search starts at the grid's first
+    frequency and the band below it is not covered.
 
     Parameters
     ----------
@@ -244,7 +244,7 @@ def _certified_search(
         ω_L (rad/s) and the starting upper bounds.
     evaluate : callable
         ``evaluate(form, p, omega, best)``, the exact brackets of :func:`certified_minimum`
-        for the modal form ``form`` of a group.
+        for the two-ports' modal form ``form``.
     gap : float or ndarray, shape (P,)
         Relative certification gap (``tol`` of :func:`certified_minimum`).
     **options
@@ -263,38 +263,23 @@ def _certified_search(
         steps = np.floor(START_STEPS * np.log10(np.where(low > 0, low, w0) / w0))
     steps = np.clip(steps, -START_STEPS * START_DECADES_BELOW, max(limit, 0.0))
     w_start = w0 * 10.0 ** (steps / START_STEPS)
-    gaps = np.broadcast_to(np.asarray(gap, dtype=float), start.shape)
-    P = index.size
-    out = {
-        name: np.zeros(P, dtype=dtype)
-        for name, dtype in (
-            ("upper", float),
-            ("lower", float),
-            ("frequency", float),
-            ("certified", bool),
-            ("intervals", int),
-        )
-    }
-    seeds = _seed_intervals(omega)
-    for ws in np.unique(w_start):
-        g = np.flatnonzero(w_start == ws)
-        grid = seeds if ws == w0 else np.concatenate([[ws], seeds[seeds > ws * (1 + 1e-12)]])
-        form = _modal_form(prob, index[g], omega)
+    form = _modal_form(prob, index, omega)
 
-        def bracket(
-            p: NDArray,
-            points: NDArray,
-            best: NDArray,
-            form: ModalForm | FactoredModalForm = form,
-        ) -> tuple[NDArray, NDArray]:
-            return evaluate(form, p, points, best)
+    def bracket(p: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
+        return evaluate(form, p, points, best)
 
-        cs = certified_minimum(
-            form, grid, start[g], bracket, operator, environment, gaps[g], **options
-        )
-        for name in out:
-            out[name][g] = getattr(cs, name)
-    return CertifiedSearch(**out), low >= w_start
+    cs = certified_minimum(
+        form,
+        _seed_intervals(omega),
+        start,
+        bracket,
+        operator,
+        environment,
+        gap,
+        origin=w_start,
+        **options,
+    )
+    return cs, low >= w_start
 
 
 def _problem(twoport: object, omega: NDArray, axis: int | str | None) -> _Problem:

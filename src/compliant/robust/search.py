@@ -20,6 +20,10 @@ __all__ = ["kappa_brackets", "kappa_search", "rectangle_sides", "refine_critical
 
 #: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
 REFINE_ROUNDS = 16
+#: Exact tests per round of the κ search, shared among the pairs still open.
+ROUND_TESTS = 4096
+#: Most κ levels tested per pair and round.
+MAX_LEVELS_PER_ROUND = 15
 
 
 #: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
@@ -82,10 +86,22 @@ def kappa_brackets(
         active = active[hi[active] - lo[active] > tol * hi[active]]
         if not active.size:
             break
-        mid = 0.5 * (lo[active] + hi[active])
-        z = zero_exists(Y[active], tuple(r[active] for r in ro), tuple(r[active] for r in re), mid)
-        hi[active] = np.where(z, mid, hi[active])
-        lo[active] = np.where(z, lo[active], mid)
+        # m levels per pair and round (a (m+1)-ary search): few pairs cost their rounds' fixed
+        # overhead, not their tests, so they get more levels per round.
+        m = int(np.clip(ROUND_TESTS // active.size, 1, MAX_LEVELS_PER_ROUND))
+        frac = np.arange(1, m + 1) / (m + 1)
+        lo_a, hi_a = lo[active], hi[active]
+        levels = lo_a[:, None] + (hi_a - lo_a)[:, None] * frac
+        rep = np.repeat(active, m)
+        z = zero_exists(
+            Y[rep], tuple(r[rep] for r in ro), tuple(r[rep] for r in re), levels.ravel()
+        ).reshape(active.size, m)
+        # The zero sets are nested in κ: the first level with a zero bounds κ from above, the
+        # level below it from below.
+        first = np.where(z.any(axis=1), np.argmax(z, axis=1), m)
+        rows = np.arange(active.size)
+        hi[active] = np.where(first < m, levels[rows, np.minimum(first, m - 1)], hi_a)
+        lo[active] = np.where(first > 0, levels[rows, np.maximum(first - 1, 0)], lo_a)
     return lo, hi
 
 

@@ -421,6 +421,35 @@ def test_integral_action_ramps_and_has_no_set_point(kuka, name):
     assert (long[-1] - long[20000]) / (t[-1] - t[20000]) == pytest.approx(slope, rel=1e-6)
 
 
+@pytest.mark.parametrize("name", ["pi", "lead_lag_pole_0", "rational_integrator"])
+def test_integral_action_is_measured_against_its_ramp_asymptote(kuka, name):
+    """reference="asymptote": the set point is the ramp the response settles onto, which a
+    30 s simulation by python-control finds independently (a line fitted to its last 10 s)."""
+    reg, _ = STRUCTURES[name]
+    tp = TwoPort.from_robot(*kuka, regulator_o=reg)
+    t, y, ramp = tp.step_response_eo("z", reference="asymptote")
+    assert ramp.shape == y.shape
+    t_long, long = _simulate(tp.axis_state_space("z")[1, 0], 30.0, 30001)
+    slope, intercept = np.polyfit(t_long[20000:], long[20000:], 1)
+    assert (ramp[-1] - ramp[0]) / t[-1] == pytest.approx(slope, rel=1e-6)
+    assert ramp[0] == pytest.approx(intercept, rel=1e-6, abs=1e-6 * abs(slope))
+    # C_I against the fitted line from the independent simulation on [0, 1 s].
+    reference = itae(t_long[:1001], long[:1001], intercept + slope * t_long[:1001])
+    assert float(itae(t, y, ramp)) == pytest.approx(float(reference), rel=1e-5)
+    # The literal reading has no set point: NaN with missing="nan", else NoSetPointError.
+    _, _, dc = tp.step_response_eo("z", missing="nan")
+    assert np.isnan(dc)
+
+
+def test_asymptote_of_a_regulator_without_integral_action_is_its_dc_set_point(kuka):
+    grid = LeadLag(gain=0.03, zero=[2.0, 20.0], pole=[0.5, 60.0])
+    tp = TwoPort.from_robot(*kuka, regulator_o=grid)
+    t, y, dc = tp.step_response_eo("z")
+    _, _, ramp = tp.step_response_eo("z", reference="asymptote")
+    np.testing.assert_allclose(ramp, np.broadcast_to(dc[:, None], ramp.shape), rtol=1e-12)
+    np.testing.assert_allclose(itae(t, y, ramp), itae(t, y, dc), rtol=1e-12)
+
+
 def test_grid_with_some_integrating_sets_names_them(kuka):
     grid = LeadLag(gain=0.03, zero=20.0, pole=[60.0, 0.0, 5.0, 0.0])
     with pytest.raises(NoSetPointError, match=r"2 of 4 responses \(first at index \(1,\)\)"):

@@ -35,6 +35,8 @@ from compliant.study import (
     StudySpec,
     controller_comparison,
     fit_gain_schedule,
+    grid_edges,
+    ranking_statement,
     run_study,
     verify_gain_schedule,
 )
@@ -404,6 +406,39 @@ def test_the_controller_comparison_ranks_the_structures(reference):
     assert table.loc["admittance", "seed_global"] == 0.1606
     only_itae = controller_comparison(run.results, "stiff", "z", weights=(0, 0, 1))
     assert np.all(only_itae.C_I_norm == only_itae.global_cost)
+
+
+def test_the_ranking_statement_names_order_swaps_and_their_criterion(reference):
+    run, _ = reference
+    table = controller_comparison(run.results, "stiff", "z")
+    lines = ranking_statement(table)
+    assert lines[0].startswith("- Ranking computed here") and lines[1].startswith("- Seed 000")
+    names = list(table.index)
+    assert lines[0].index(names[0]) < lines[0].index(names[1])
+    # A made-up table in the seed's order, then with PI and admittance swapped.
+    rows = {
+        "lead_lag": (0.02, 0.0746, 0.001, 0.02, 0.0002),
+        "admittance": (0.1, 0.1606, 0.04, 0.09, 0.00001),
+        "pi": (0.3, 0.3527, 0.2, 0.08, 0.05),
+    }
+    made = pd.DataFrame(
+        [(n, g, sg, b, t, i) for n, (g, sg, b, t, i) in rows.items()],
+        columns=["structure", "global_cost", "seed_global", "C_beta_norm", "C_T_norm", "C_I_norm"],
+    ).set_index("structure")
+    assert ranking_statement(made)[-1] == "- The order is the seed's."
+    made.loc["pi", ["global_cost", "C_beta_norm"]] = (0.05, 0.001)
+    swap = ranking_statement(made.sort_values("global_cost"))
+    assert len(swap) == 3 and "pi ranks before admittance" in swap[-1]
+    assert swap[-1].endswith("pi gains most on the amplification C_β.")
+    # The optimum at the end of a range is reported, a fixed parameter is not.
+    edges = grid_edges(table, run.results.spec)
+    for s in run.results.spec.structures:
+        for name, grid in s.grids.items():
+            value = table.loc[s.name, name]
+            on_end = grid.points > 1 and (
+                np.isclose(value, grid.min) or np.isclose(value, grid.max)
+            )
+            assert any(f"{s.name} optimum has {name} =" in e for e in edges) == on_end
 
 
 def test_the_gain_schedule_is_fitted_saved_and_verified(reference, tmp_path):

@@ -320,6 +320,10 @@ MALFORMED = {
         "cost.frequency.max",
     ),
     "one ITAE sample": (BASE + "[cost]\nitae_samples = 1 #!\n", "cost.itae_samples"),
+    "unknown ITAE reference": (
+        BASE + '[cost]\nitae_reference = "ramp" #!\n',
+        "cost.itae_reference",
+    ),
     "box low above high": (
         BASE + "[uncertainty.operator]\nm = [4, 1] #!\nc = [0, 1]\nk = [0, 1]\n",
         "uncertainty.operator.m",

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from compliant.controllers import PI, Admittance, LeadLag
-from compliant.errors import NoSetPointError, SingularMatrixError, UnstableNominalLoopError
+from compliant.errors import NoSetPointError, UnstableNominalLoopError
 from compliant.robots import KUKA_LWR4_POSES
 from compliant.robust import robust_stability_margin
 from compliant.study import (
@@ -146,21 +146,22 @@ def test_a_lead_lag_unit_matches_point_by_point(spec, robot):
 
 
 def test_a_pi_unit_matches_point_by_point(spec, robot):
+    """With integral action C_I is measured against the ramp asymptote (the study's default
+    ``itae_reference``); the literal constant set point leaves it undefined (NaN)."""
     params = {"kp": [0.001, 0.03], "ki": [0.01, 1.0]}
-    try:
-        _point_by_point(spec, robot, PI(kp=0.001, ki=0.01))
-    except SingularMatrixError:
-        pytest.skip("the margin does not support regulators with a pole at s = 0 yet")
-    out = evaluate_unit(spec, KUKA_LWR4_POSES["stiff"], _unit("pi", **params))
+    unit = _unit("pi", **params)
+    out = evaluate_unit(spec, KUKA_LWR4_POSES["stiff"], unit)
+    literal = StudySpec.from_text(SPEC.replace("[cost]", '[cost]\nitae_reference = "dc"'))
+    assert literal.cost.itae_reference == "dc" and spec.cost.itae_reference == "asymptote"
+    out_dc = evaluate_unit(literal, KUKA_LWR4_POSES["stiff"], unit)
     for i in range(2):
         tp, m = _point_by_point(spec, robot, PI(kp=params["kp"][i], ki=params["ki"][i]))
         _assert_same_margin(out, i, m)
-        try:
-            t, y, sp = tp.step_response_eo("z", tau=1.0, n_samples=1001)
-        except NoSetPointError:  # integral action: Y_eo ramps, eq. 2.25 has no set point
-            assert np.isnan(out["C_I"][i])
-        else:
-            assert out["C_I"][i] == pytest.approx(float(itae(t, y, sp)), rel=1e-9)
+        t, y, ramp = tp.step_response_eo("z", tau=1.0, n_samples=1001, reference="asymptote")
+        assert out["C_I"][i] == pytest.approx(float(itae(t, y, ramp)), rel=1e-9)
+        with pytest.raises(NoSetPointError):
+            tp.step_response_eo("z", tau=1.0, n_samples=1001)
+        assert np.isnan(out_dc["C_I"][i])
 
 
 # -- scoring ----------------------------------------------------------------------------------

@@ -165,7 +165,7 @@ def analyze_robot(
     )
     from compliant.robust import robust_stability_margin
     from compliant.twoport import DEFAULT_OMEGA, TwoPort
-    from compliant.twoport.indices import amplification_cost, itae, transparency_cost
+    from compliant.twoport.indices import performance_costs
     from compliant.uncertainty import UncertainImpedance
 
     qa = np.asarray(q, dtype=float)
@@ -210,16 +210,12 @@ def analyze_robot(
     Y = tp.axis_response(DEFAULT_OMEGA, axis)
     human, environment = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
     res = robust_stability_margin(tp, human, environment, axis=axis)
-    costs = {
-        "C_beta": float(amplification_cost(Y, amplification)),
-        "C_T": float(transparency_cost(Y)),
-    }
-    try:
-        t, y, set_point = tp.step_response_eo(axis)
-        costs["C_I"] = float(itae(t, y, set_point))
-    except ParameterError as err:
-        costs["C_I"] = float("nan")
-        lines.append(f"  ITAE not defined: {err}")
+    costs = {k: float(v) for k, v in performance_costs(tp, axis, amplification).items()}
+    if not np.isfinite(costs["C_I"]):
+        lines.append(
+            "  ITAE not defined: Y_eo's step response does not settle (a pole on the "
+            "imaginary axis or in the right half-plane)"
+        )
     lines += [
         f"two-port, axis {axis}, admittance β_o/c_v = {gain:g} m/(N·s), m_v/c_v = "
         f"{time_constant:g} s, amplification {amplification:g}:",

@@ -32,11 +32,9 @@ from compliant.twoport import (
     OuterLoop,
     ReducedModel,
     TwoPort,
-    amplification_cost,
-    itae,
+    performance_costs,
     transmitted_impedance_max,
     transmitted_impedance_min,
-    transparency_cost,
 )
 from compliant.uncertainty import UncertainImpedance
 
@@ -398,13 +396,7 @@ def seed_form_comparison(
 
 def _costs_at(robot: ElasticJointRobot, q: NDArray, regulator: Admittance) -> dict[str, NDArray]:
     tp = TwoPort.from_robot(robot, q, regulator_o=regulator, amplification=AMPLIFICATION)
-    Y = tp.axis_response(DEFAULT_OMEGA, "z")
-    t, y, sp = tp.step_response_eo("z")
-    return {
-        "C_beta": amplification_cost(Y, AMPLIFICATION),
-        "C_T": transparency_cost(Y),
-        "C_I": itae(t, y, sp),
-    }
+    return performance_costs(tp, "z", AMPLIFICATION)
 
 
 def _sensitivity(robot: ElasticJointRobot, q: NDArray) -> list[dict[str, float | str]]:

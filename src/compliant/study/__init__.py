@@ -11,7 +11,13 @@ results, :func:`controller_comparison` gives the analogue of Table 2.1 and
 :func:`verify_gain_schedule`.
 """
 
-from compliant.study.comparison import SEED_TABLE_2_1, controller_comparison, dataset_block
+from compliant.study.comparison import (
+    SEED_TABLE_2_1,
+    controller_comparison,
+    dataset_block,
+    grid_edges,
+    ranking_statement,
+)
 from compliant.study.evaluate import CAPPED_BY, RESULT_FIELDS, evaluate_unit
 from compliant.study.execute import DaskExecutor, Executor, LocalExecutor, StudyRun, run_study
 from compliant.study.results import StudyResults, assemble
@@ -74,8 +80,10 @@ __all__ = [
     "dataset_block",
     "evaluate_unit",
     "fit_gain_schedule",
+    "grid_edges",
     "level_zero_grids",
     "optimum",
+    "ranking_statement",
     "refined_grid",
     "run_study",
     "score",

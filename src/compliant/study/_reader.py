@@ -345,6 +345,7 @@ def read_spec(text: str, *, source: str | None, base: Path) -> StudySpec:
         frequency=_frequency(cost_node, "frequency", CostSpec().frequency),
         itae_horizon=cost_node.get("itae_horizon", "number", 1.0),
         itae_samples=cost_node.get("itae_samples", "int", 1001),
+        itae_reference=cost_node.get("itae_reference", "str", "asymptote"),
     )
     cost_node.finish()
 

@@ -20,8 +20,15 @@ from numpy.typing import NDArray
 
 from compliant.study.results import StudyResults
 from compliant.study.scoring import COSTS, optimum, score
+from compliant.study.spec import StudySpec
 
-__all__ = ["SEED_TABLE_2_1", "controller_comparison", "dataset_block"]
+__all__ = [
+    "SEED_TABLE_2_1",
+    "controller_comparison",
+    "dataset_block",
+    "grid_edges",
+    "ranking_statement",
+]
 
 #: Table 2.1 as printed (ITAE, transparency, amplification, global) per structure type.
 SEED_TABLE_2_1 = {
@@ -134,3 +141,91 @@ def controller_comparison(
             row["global_cost"] = float(entry["global_cost"][i])
         rows.append(row)
     return pd.DataFrame(rows).set_index("structure").sort_values("global_cost")
+
+
+#: Names of the criteria in the statement, by cost.
+_CRITERIA = {"C_beta": "amplification C_β", "C_T": "transparency C_T", "C_I": "ITAE C_I"}
+
+
+def ranking_statement(comparison: pd.DataFrame) -> list[str]:
+    """The computed ranking of structures next to the seed's, and where they differ, why.
+
+    For every pair of ranked structures whose order is the reverse of the seed's, the
+    normalized criteria at the two optima are compared and the one with the largest
+    difference (weighted as in the global cost) is named: an account computed from the
+    results, nothing more.
+
+    Parameters
+    ----------
+    comparison : pandas.DataFrame
+        :func:`controller_comparison`.
+
+    Returns
+    -------
+    list of str
+        Markdown list items.
+    """
+    ranked = comparison[np.isfinite(comparison["global_cost"])]
+    if ranked.empty:
+        return ["- No structure has a ranked set."]
+    order = " < ".join(f"{name} {row.global_cost:.4g}" for name, row in ranked.iterrows())
+    lines = [f"- Ranking computed here (global cost, eq. 2.31): {order}."]
+    seeded = comparison[np.isfinite(comparison["seed_global"])].sort_values("seed_global")
+    if len(seeded) > 1:
+        printed = " < ".join(f"{name} {row.seed_global:.4g}" for name, row in seeded.iterrows())
+        lines.append(f"- Seed 000, Table 2.1: {printed}.")
+        names = [n for n in seeded.index if n in ranked.index]
+        swapped = [
+            (a, b)
+            for i, a in enumerate(names)
+            for b in names[i + 1 :]
+            if ranked.loc[a, "global_cost"] > ranked.loc[b, "global_cost"]
+        ]
+        if not swapped:
+            lines.append("- The order is the seed's.")
+        for a, b in swapped:
+            diff = {k: ranked.loc[a, f"{k}_norm"] - ranked.loc[b, f"{k}_norm"] for k in COSTS}
+            worst = max(diff, key=lambda k: diff[k])
+            norm = {k: (ranked.loc[b, f"{k}_norm"], ranked.loc[a, f"{k}_norm"]) for k in COSTS}
+            parts = ", ".join(
+                f"{_CRITERIA[k]} {x:.3g} against {y:.3g}" for k, (x, y) in norm.items()
+            )
+            lines.append(
+                f"- The order differs: {b} ranks before {a} here and after it in the seed. Their "
+                f"normalized criteria at the optima ({b} against {a}): {parts}; {b} gains most "
+                f"on the {_CRITERIA[worst]}."
+            )
+    return lines
+
+
+def grid_edges(comparison: pd.DataFrame, spec: StudySpec) -> list[str]:
+    """The optima of :func:`controller_comparison` that lie on an end of their parameter's
+    level-0 range (where a wider grid could move them).
+
+    Parameters
+    ----------
+    comparison : pandas.DataFrame
+        :func:`controller_comparison`.
+    spec : StudySpec
+        The study, for the parameter ranges.
+
+    Returns
+    -------
+    list of str
+        Markdown list items, one per parameter at an end (fixed parameters excluded).
+    """
+    lines = []
+    for s in spec.structures:
+        if s.name not in comparison.index or comparison.loc[s.name, "level"] < 0:
+            continue
+        for name, grid in s.grids.items():
+            if grid.points < 2:
+                continue
+            value = float(comparison.loc[s.name, name])
+            for end, where in ((grid.min, "lower"), (grid.max, "upper")):
+                if np.isclose(value, end, rtol=1e-9):
+                    lines.append(
+                        f"- The {s.name} optimum has {name} = {value:.4g} at the {where} end "
+                        "of its range: a wider range could move it."
+                    )
+    return lines

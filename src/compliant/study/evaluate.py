@@ -7,20 +7,19 @@ parameter arrays), so the margin (eq. 2.11), the frequency responses of C_β and
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
+from compliant.errors import GridLimitedWarning, UnstableNominalLoopError
 from compliant.robots import ElasticJointRobot
 from compliant.robust import robust_stability_margin
 from compliant.robust.result import CappedBy
 from compliant.study.spec import RobotSpec, StudySpec
 from compliant.study.units import Unit
-from compliant.twoport import TwoPort, amplification_cost, itae, transparency_cost
+from compliant.twoport import TwoPort, performance_costs
 
 __all__ = ["CAPPED_BY", "RESULT_FIELDS", "evaluate_unit"]
 
@@ -46,15 +45,6 @@ RESULT_FIELDS = (
 def _robot(spec: RobotSpec) -> ElasticJointRobot:
     """The robot of a spec, built once per process."""
     return spec.build()
-
-
-def _itae(t: NDArray, y: NDArray, set_point: NDArray) -> NDArray:
-    """C_I per response; ∞ where an (unstable) response overflows."""
-    finite = np.all(np.isfinite(y), axis=-1) & np.isfinite(set_point)
-    out = np.full(y.shape[:-1], np.inf)
-    if finite.any():
-        out[finite] = itae(t, y[finite], set_point[finite])
-    return out
 
 
 def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
@@ -83,8 +73,8 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
         ``margin_upper`` (dimensionless, 0 for a nominally unstable loop);
         ``critical_frequency`` (rad/s, NaN when capped or unstable); ``capped_by`` (int8
         code into :data:`CAPPED_BY`); ``C_beta`` (–), ``C_T`` (m/(N·s)), ``C_I`` (m·s/N, ∞
-        where a nominally unstable response overflows, NaN where Y_eo has no set point: a
-        regulator with integral action).
+        where a nominally unstable response overflows, NaN where Y_eo has no set point:
+        :func:`~compliant.twoport.performance_costs` with the study's ``itae_reference``).
     """
     structure = spec.structure(unit.structure)
     n = unit.size
@@ -126,42 +116,15 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
         out["critical_frequency"] = np.asarray(m.critical_frequency, dtype=float).reshape(n)
         capped = np.asarray(m.capped_by).reshape(n)
         out["capped_by"] = np.array([CAPPED_BY.index(str(c)) for c in capped], dtype=np.int8)
-    Y = twoport.axis_response(spec.cost_omega, unit.axis)
-    out["C_beta"] = np.asarray(amplification_cost(Y, spec.amplification), dtype=float)
-    out["C_T"] = np.asarray(transparency_cost(Y), dtype=float)
-    out["C_I"] = _itae_costs(spec, q, unit, twoport)
-    return out
-
-
-def _itae_costs(spec: StudySpec, q: NDArray, unit: Unit, twoport: TwoPort) -> NDArray:
-    """C_I of every set of a unit; NaN where Y_eo has no set point.
-
-    With integral action (an infinite regulator DC gain) the open two-port's Y_eo ramps under
-    a constant operator force, so eq. 2.25 has no set point to measure the error against
-    (:class:`~compliant.errors.NoSetPointError`); such sets get NaN. The others are simulated
-    together; should the batch still have a set without a set point, each is simulated alone.
-    """
-    structure = spec.structure(unit.structure)
-    out = np.full(unit.size, np.nan)
-    keep = np.flatnonzero(np.isfinite(structure.regulator(unit.parameters).dc_gain()))
-
-    def costs(index: NDArray) -> NDArray:
-        tp = twoport
-        if index.size < unit.size:
-            regulator = structure.regulator({k: v[index] for k, v in unit.parameters.items()})
-            tp = TwoPort.from_robot(
-                _robot(spec.robot), q, regulator_o=regulator, amplification=spec.amplification
-            )
-        t, y, set_point = tp.step_response_eo(
-            unit.axis, tau=spec.cost.itae_horizon, n_samples=spec.cost.itae_samples
+    out.update(
+        performance_costs(
+            twoport,
+            unit.axis,
+            spec.amplification,
+            spec.cost_omega,
+            tau=spec.cost.itae_horizon,
+            n_samples=spec.cost.itae_samples,
+            reference=spec.cost.itae_reference,
         )
-        return _itae(t, np.asarray(y, dtype=float), np.asarray(set_point, dtype=float))
-
-    if keep.size:
-        try:
-            out[keep] = costs(keep)
-        except NoSetPointError:
-            for i in keep:
-                with contextlib.suppress(NoSetPointError):
-                    out[i] = costs(np.array([i]))[0]
+    )
     return out

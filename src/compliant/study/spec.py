@@ -822,6 +822,12 @@ class CostSpec:
         τ of the ITAE C_I (eq. 2.25), in s, > 0.
     itae_samples : int
         Time samples of the step response on [0, τ], ≥ 2.
+    itae_reference : {"asymptote", "dc"}
+        What the ITAE error is measured against (``reference`` of
+        :meth:`~compliant.twoport.TwoPort.step_response_eo`): the steady-state response —
+        the ramp asymptote of a regulator with integral action — or, literally, the constant
+        steady state, which a regulator with integral action does not have (its C_I is then
+        undefined and its sets are not ranked).
 
     Raises
     ------
@@ -834,6 +840,7 @@ class CostSpec:
     frequency: FrequencyGrid = SEED_FREQUENCIES
     itae_horizon: float = 1.0
     itae_samples: int = 1001
+    itae_reference: Literal["asymptote", "dc"] = "asymptote"
 
     def __post_init__(self) -> None:
         w = _vector("weights", self.weights, 3)
@@ -849,6 +856,7 @@ class CostSpec:
             normalization=_choice("normalization", self.normalization, ("structure", "across")),
             itae_horizon=_real("itae_horizon", self.itae_horizon, positive=True, unit="s"),
             itae_samples=_integer("itae_samples", self.itae_samples, 2),
+            itae_reference=_choice("itae_reference", self.itae_reference, ("asymptote", "dc")),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -859,6 +867,7 @@ class CostSpec:
             "frequency": self.frequency.to_dict(),
             "itae_horizon": self.itae_horizon,
             "itae_samples": self.itae_samples,
+            "itae_reference": self.itae_reference,
         }
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from compliant.study.comparison import controller_comparison
+from compliant.study.comparison import controller_comparison, grid_edges, ranking_statement
 from compliant.study.figures import map_figures
 from compliant.study.results import StudyResults
 
@@ -102,6 +102,9 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
             "ranked set shows —.",
             "",
             *_markdown(shown[cols]),
+            "",
+            *ranking_statement(comparison),
+            *grid_edges(comparison, spec),
         ]
     figures: list[Path] = []
     for s in spec.structures:

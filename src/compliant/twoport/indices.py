@@ -13,6 +13,7 @@ to the environment. Impedances are force over velocity, Z = m s + c + k/s.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Literal
 
 import control
 import numpy as np
@@ -23,6 +24,9 @@ from compliant._validation import frequency_grid, nonnegative_integer
 from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
 from compliant.twoport.model import laurent_coefficients, require_set_point, settling_poles
 
+if TYPE_CHECKING:
+    from compliant.twoport.model import TwoPort
+
 __all__ = [
     "DEFAULT_OMEGA",
     "amplification_cost",
@@ -31,6 +35,7 @@ __all__ = [
     "impedance_response",
     "itae",
     "normalize_costs",
+    "performance_costs",
     "step_itae",
     "transmitted_impedance",
     "transmitted_impedance_max",
@@ -365,8 +370,9 @@ def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = 
     The error ε is measured against the step response's set point. For the seed's index C_I,
     computed on Y_eo, that is its steady state, Y_eo(0) without integral action: the
     environment velocity per newton of operator force (:meth:`TwoPort.step_response_eo`,
-    :func:`step_itae`). With integral action the open two-port's response ramps and has no
-    set point (:class:`~compliant.errors.NoSetPointError`).
+    :func:`step_itae`). With integral action the open two-port's response ramps: it has no
+    constant set point (:class:`~compliant.errors.NoSetPointError`), and its steady state is
+    the ramp asymptote, a set-point series.
 
     Parameters
     ----------
@@ -375,8 +381,10 @@ def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = 
         t[-1] = τ (the seed uses τ = 1 s).
     y : array_like, shape (..., n_t)
         Responses sampled at ``t``, finite.
-    set_point : array_like, broadcastable to (...)
-        Set point y_sp of each response (units of y), finite.
+    set_point : array_like, broadcastable to (...), or of y's shape
+        Set point y_sp of each response (units of y), finite: a constant per response, or a
+        series y_sp(t) sampled at ``t`` (the ramp asymptote of a response with integral action,
+        :meth:`TwoPort.step_response_eo` with ``reference="asymptote"``).
     normalize : bool
         If true, divide the error by |y_sp| (dimensionless error, ITAE in s²).
 
@@ -416,13 +424,18 @@ def itae(t: ArrayLike, y: ArrayLike, set_point: ArrayLike, *, normalize: bool = 
         raise ParameterError(
             f"t must start at or after 0 s (the ITAE weight t must be >= 0), got t[0] = {tt[0]!r}"
         )
-    try:
-        np.broadcast_shapes(sp.shape, yy.shape[:-1])
-    except ValueError:
-        raise ShapeError(
-            f"set_point of shape {sp.shape} does not broadcast against y's (...) = {yy.shape[:-1]}"
-        ) from None
-    error = np.abs(yy - sp[..., None])
+    series = sp.shape == yy.shape and yy.ndim > 0
+    if not series:
+        try:
+            np.broadcast_shapes(sp.shape, yy.shape[:-1])
+        except ValueError:
+            raise ShapeError(
+                f"set_point of shape {sp.shape} does not broadcast against y's (...) = "
+                f"{yy.shape[:-1]} (nor is it a set-point series of y's shape {yy.shape})"
+            ) from None
+    if series and normalize:
+        raise ParameterError("normalize=True needs constant set points, got a set-point series")
+    error = np.abs(yy - (sp if series else sp[..., None]))
     if normalize:
         if np.any(sp == 0):
             raise ParameterError(
@@ -614,6 +627,67 @@ def normalize_costs(
     span = hi - lo if hi > lo else 1.0
     out = [np.where(m, (c - lo) / span, np.nan) for c, m in pairs]
     return out if several else out[0]
+
+
+def performance_costs(
+    twoport: TwoPort,
+    axis: int | str,
+    amplification: float,
+    omega: ArrayLike | None = None,
+    *,
+    tau: float = 1.0,
+    n_samples: int = 1001,
+    reference: Literal["dc", "asymptote"] = "asymptote",
+) -> dict[str, NDArray]:
+    """The three performance costs of seed 000 (eqs. 2.23–2.25) of every parameter set.
+
+    C_β and C_T on the frequency grid ``omega``; C_I, the ITAE of Y_eo's unit-step response
+    over [0, τ] against its set point (``reference`` of :meth:`TwoPort.step_response_eo`:
+    with "asymptote", regulators with integral action are measured against the ramp their
+    response settles onto).
+
+    Parameters
+    ----------
+    twoport : TwoPort
+        Physical variant, any regulator batch.
+    axis : int or str
+        Cartesian axis.
+    amplification : float
+        β of C_β (the two-port's β_o/β_e).
+    omega : array_like, optional
+        Grid of C_β and C_T (rad/s); the seed's 200 frequencies by default.
+    tau, n_samples : float, int
+        Horizon (s) and time samples of C_I.
+    reference : {"dc", "asymptote"}
+        The set point of C_I.
+
+    Returns
+    -------
+    dict of str to ndarray, each of the regulator batch shape
+        ``C_beta`` (–), ``C_T`` (m/(N·s)) and ``C_I`` (m·s/N): NaN where the response has no
+        set point (a pole on the imaginary axis or in the right half-plane, or integral
+        action with ``reference="dc"``), ∞ where it overflows.
+    """
+    w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
+    Y = twoport.axis_response(w, axis)
+    t, y, set_point = twoport.step_response_eo(
+        axis, tau=tau, n_samples=n_samples, reference=reference, missing="nan"
+    )
+    y = np.asarray(y, dtype=float)
+    set_point = np.asarray(set_point, dtype=float)
+    batch = y.shape[:-1]
+    series = set_point.shape == y.shape
+    defined = np.all(np.isfinite(set_point), axis=-1) if series else np.isfinite(set_point)
+    finite = np.all(np.isfinite(y), axis=-1)
+    C_I = np.where(defined, np.inf, np.nan).reshape(batch)
+    ok = defined & finite
+    if np.any(ok):
+        C_I[ok] = itae(t, y[ok], set_point[ok])
+    return {
+        "C_beta": np.asarray(amplification_cost(Y, amplification), dtype=float),
+        "C_T": np.asarray(transparency_cost(Y), dtype=float),
+        "C_I": C_I,
+    }
 
 
 def global_cost(

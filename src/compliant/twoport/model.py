@@ -25,6 +25,7 @@ from typing import Literal, Protocol, runtime_checkable
 import control
 import numpy as np
 import scipy.linalg
+import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import DEFAULT_OMEGA
@@ -322,6 +323,30 @@ def settling_poles(poles: NDArray) -> NDArray:
     top = np.abs(poles).max(axis=-1, keepdims=True, initial=0.0)
     at_zero = np.abs(poles) <= ZERO_POLE_RTOL * top
     return at_zero | (poles.real < -ZERO_POLE_RTOL * top)
+
+
+def steady_state_response(laurent: NDArray, t: NDArray) -> NDArray:
+    """Steady-state unit-step response y_ss(t) = a₀ + Σ_{k≥1} a₋ₖ tᵏ/k!.
+
+    For Y(s) = Σ_k a_k s^k at s = 0 the step response's transform Y(s)/s has the principal
+    part Σ_{k≥0} a₋ₖ s^{−k−1} (inverse transform tᵏ/k!); the rest decays where Y's other poles
+    lie in the open left half-plane.
+
+    Parameters
+    ----------
+    laurent : ndarray, shape (P, q + 1)
+        Coefficients of orders −q … 0 of each response's transfer function.
+    t : ndarray, shape (n_t,)
+        Times (s).
+
+    Returns
+    -------
+    ndarray, shape (P, n_t)
+    """
+    q = laurent.shape[-1] - 1
+    k = np.arange(q, -1, -1)  # the column of order −k
+    powers = t[None, :] ** k[:, None] / scipy.special.factorial(k)[:, None]
+    return laurent @ powers
 
 
 def require_set_point(
@@ -1121,7 +1146,13 @@ class TwoPort:
         return A, B, C
 
     def step_response_eo(
-        self, axis: int | str, tau: float = 1.0, n_samples: int = 1001
+        self,
+        axis: int | str,
+        tau: float = 1.0,
+        n_samples: int = 1001,
+        *,
+        reference: Literal["dc", "asymptote"] = "dc",
+        missing: Literal["raise", "nan"] = "raise",
     ) -> tuple[NDArray, NDArray, NDArray]:
         """Step response of Y_eo (operator force → environment-port velocity) per parameter set.
 
@@ -1134,12 +1165,20 @@ class TwoPort:
         per distinct denominator serves every numerator of the grid
         (:meth:`~compliant.controllers.Regulator.realization_groups`).
 
-        The set point is the steady state of the response (eqs. 2.22, 2.25): the s⁰ coefficient
-        of Y_eo's Laurent series at s = 0 (:class:`ZeroExpansion`), Y_eo(0) when Y_eo has no
-        pole there. With integral action (a pole of g_o at s = 0) Y_eo has the pole
-        n_e(0) a/s, a the residue of g_o and n_e(0) = (J_e J_w⁺)_kk (1 for the translation
-        axes of the physical two-port): the environment-port velocity ramps under a constant
-        operator force and there is no set point (:class:`~compliant.errors.NoSetPointError`).
+        The set point is the steady state of the response (eqs. 2.22, 2.25), from Y_eo's
+        Laurent series Σ_k a_k s^k at s = 0 (:class:`ZeroExpansion`). With integral action
+        (a pole of g_o at s = 0) Y_eo has the pole n_e(0) a/s, a the residue of g_o and
+        n_e(0) = (J_e J_w⁺)_kk (1 for the translation axes of the physical two-port): the
+        environment-port velocity ramps under a constant operator force. ``reference`` says
+        what the error is measured against (docs/twoport.md, "Decision: the ITAE of an
+        integrating loop"):
+
+        - ``"dc"``, the literal reading of eq. 2.22: the constant a₀ (Y_eo(0) without a pole
+          at 0); a response that ramps has none (:class:`~compliant.errors.NoSetPointError`);
+        - ``"asymptote"``: the steady-state response to the step,
+          y_ss(t) = a₀ + Σ_{k≥1} a₋ₖ tᵏ/k!, which is a₀ without integral action and the ramp
+          a₋₁ t + a₀ the response settles onto with it; the ITAE then measures the
+          transient, as it does for a regulator without integral action.
 
         Parameters
         ----------
@@ -1150,21 +1189,26 @@ class TwoPort:
             Time horizon (s), > 0, the seed's τ = 1 s (eq. 2.25).
         n_samples : int
             Uniform time samples on [0, τ], an integer ≥ 2.
+        reference : {"dc", "asymptote"}
+            The set point: the constant steady state, or the steady-state response y_ss(t).
+        missing : {"raise", "nan"}
+            For a parameter set without a set point: raise, or give it NaN set points.
 
         Returns
         -------
         t : ndarray, shape (n_samples,)
         y : ndarray, shape (*batch, n_samples)
             Velocity response to a unit force step (m/s per N).
-        set_point : ndarray, shape (*batch,)
+        set_point : ndarray, shape (*batch,) for "dc", (*batch, n_samples) for "asymptote"
             The steady state of y (m/s per N) the ITAE error is measured against.
 
         Raises
         ------
         NoSetPointError
-            If Y_eo has a pole at s = 0 (the response ramps: integral action), on the
-            imaginary axis or in the right half-plane, for some parameter set; the message
-            names how many sets, the first one and the slope or the poles.
+            With ``missing="raise"``, if Y_eo has a pole on the imaginary axis off s = 0 or in
+            the right half-plane, or (``reference="dc"``) a pole at s = 0 (the response ramps:
+            integral action), for some parameter set; the message names how many sets, the
+            first one and the slope or the poles.
         UnsupportedModelError
             For the seed variant.
         ParameterError
@@ -1178,6 +1222,10 @@ class TwoPort:
         if _positive_or_none("tau", tau, "s") is None:
             raise ParameterError("tau must be a positive time (s), got None")
         n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
+        if reference not in ("dc", "asymptote"):
+            raise ParameterError(f"reference must be 'dc' or 'asymptote', got {reference!r}")
+        if missing not in ("raise", "nan"):
+            raise ParameterError(f"missing must be 'raise' or 'nan', got {missing!r}")
         n = self.linearization.n
         t = np.linspace(0.0, tau, n_samples)
         mech = self._mechanical_state_space()
@@ -1221,15 +1269,24 @@ class TwoPort:
             laurent[rows] = h1 + laurent_coefficients(A, B, out, orders, inv)
             regulator_poles = np.linalg.eigvals(group.A) if r else np.zeros((U, 0))
             settles[rows] = mech_settles & np.all(settling_poles(regulator_poles), axis=-1)[inv]
-        require_set_point(
-            laurent[:, :-1],
-            settles,
-            shape,
-            f"Y_eo of the {AXES[k]} axis",
-            "the environment-port velocity of an open two-port integrates a constant operator "
-            "force; a regulator without a pole at s = 0 (or a coupled loop) has a steady state",
-        )
-        return t, y.reshape(*shape, t.size), laurent[:, -1].reshape(shape)
+        pole = laurent[:, :-1] if reference == "dc" else np.zeros_like(laurent[:, :-1])
+        if missing == "raise":
+            require_set_point(
+                pole,
+                settles,
+                shape,
+                f"Y_eo of the {AXES[k]} axis",
+                "the environment-port velocity of an open two-port integrates a constant "
+                "operator force; measure it against its ramp asymptote (reference="
+                "'asymptote'), or use a regulator without a pole at s = 0",
+            )
+        absent = np.any(pole != 0, axis=-1) | ~settles
+        if reference == "dc":
+            set_point = np.where(absent, np.nan, laurent[:, -1])
+            return t, y.reshape(*shape, t.size), set_point.reshape(shape)
+        set_point = steady_state_response(laurent, t)
+        set_point[absent] = np.nan
+        return t, y.reshape(*shape, t.size), set_point.reshape(*shape, t.size)
 
     def reduced_axis_model(
         self, axis: int | str, threshold: float = 1e-7, omega: ArrayLike | None = None

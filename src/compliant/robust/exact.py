@@ -278,9 +278,14 @@ def disks_may_meet(
     ----------
     As for :func:`zero_in_rectangles`.
     """
-    return _image_may_meet(y_oo, y_ee, det_y, operator, environment) & _image_may_meet(
-        y_ee, y_oo, det_y, environment, operator
-    )
+    maybe = _image_may_meet(y_oo, y_ee, det_y, operator, environment)
+    both = np.flatnonzero(maybe)
+    if both.size:
+        pick = lambda xs: [np.ravel(x)[both] for x in xs]  # noqa: E731
+        args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
+        y, ro, re = pick(args[:3]), Rectangle(*pick(args[3:6])), Rectangle(*pick(args[6:]))
+        maybe.flat[both] = _image_may_meet(y[1], y[0], y[2], re, ro)
+    return maybe
 
 
 def _image_may_meet(

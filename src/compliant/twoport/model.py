@@ -560,8 +560,12 @@ class TwoPortBasis:
         go, ge = np.broadcast_arrays(np.asarray(g_o), np.asarray(g_e))
         if go.shape[-1] != self.omega.size:
             raise ShapeError(f"regulator responses must end with n_omega = {self.omega.size}")
-        g = np.stack([go, ge], axis=-1)  # (..., n_omega, 2)
-        return Y0 + n[..., :, None] * g[..., None, :]
+        # Column by column into one array: Y[..., :, j] = Y₀[:, :, j] + n g_j.
+        out = np.empty((*go.shape, 2, 2), dtype=np.result_type(Y0, n, go, complex))
+        for j, g in enumerate((go, ge)):
+            out[..., :, j] = n * g[..., None]
+            out[..., :, j] += Y0[:, :, j]
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)

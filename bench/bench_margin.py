@@ -117,7 +117,8 @@ def main(n_sample: int = N_SAMPLE) -> None:
     print(
         f"exact margin map, certified frequency search: {timings['certified']:.2f} s; "
         f"grid search on the seed's {w.size} frequencies: {timings['grid']:.2f} s "
-        f"(margin above the certified one at {optimistic:.1%} of the points)"
+        f"(margin above the certified one at {optimistic:.1%} of the points); ratio "
+        f"certified/grid {timings['certified'] / timings['grid']:.1f}"
     )
     print(
         f"classification margin >= 1: {timings['class']:.2f} s (agrees with the certified map on "

@@ -193,8 +193,9 @@ def _modal_form(prob: _Problem, index: NDArray, omega: NDArray) -> ModalForm | F
 #: Starts of the certified search per decade from the grid's first frequency.
 START_STEPS = 4
 #: Decades below the grid's first frequency where the search may start when the expansion at
-#: s = 0 decides only a band below the grid.
-START_DECADES_BELOW = 6
+#: s = 0 decides only a band below the grid (not further: far below the grid the per-frequency
+#: test of a two-port with a pole at 0 loses the digits of det Y; docs/robust.md).
+START_DECADES_BELOW = 1
 
 
 #: Density of the first intervals of the certified search (per decade, at most): bisection

@@ -348,17 +348,48 @@ class ModalForm:
         |s Y(s) − C B| ≤ |C A B|/Ω + Σᵢ |λᵢ|² |Rᵢ| / (Ω dᵢ), dᵢ = min_{ω ≥ Ω} |jω − λᵢ|.
         det(s Y) is bounded from the entries.
         """
-        lam = self.poles[p]
-        R = self.residues[p]
-        cab = np.abs(np.einsum("kn,knij->kij", lam + 0j, R))
-        above = np.maximum(lam.imag, lo[:, None])  # the closest ω ≥ Ω to Im λ
-        d = np.hypot(lam.real, above - lam.imag)
-        rest = np.einsum("kn,knij->kij", np.abs(lam) ** 2 / d, np.abs(R))
-        mismatch = np.abs(self.feedthrough[p] - R.sum(axis=1))
-        radius = (cab + rest) / lo[:, None, None] + mismatch
-        radius = radius + 2.0 * (self.accuracy[p] * lo)[:, None, None]
-        centre = self.feedthrough[p].astype(complex)
-        return _det_bound(centre, np.zeros_like(centre), radius)
+        R = self.residues[p].reshape(p.size, -1, 4)
+        feed = self.feedthrough[p]
+        radius = _tail_radius(self.poles[p], R, feed.reshape(-1, 4), self.accuracy[p], lo)
+        centre = feed.astype(complex)
+        return _det_bound(centre, np.zeros_like(centre), radius.reshape(-1, 2, 2))
+
+
+def _tail_radius(
+    lam: NDArray, R: NDArray, feedthrough: NDArray, accuracy: NDArray | float, lo: NDArray
+) -> NDArray:
+    """Bound on |s H(s) − C B| over s = jω, ω ≥ Ω, for H(s) = Σᵢ Rᵢ/(s − λᵢ).
+
+    s H(s) = C B + (C A B)/s + Σᵢ λᵢ² Rᵢ/(s (s − λᵢ)), so the bound is
+    (|C A B| + Σᵢ |λᵢ|² |Rᵢ|/dᵢ)/Ω with dᵢ = min_{ω ≥ Ω} |jω − λᵢ|, plus the disagreement of
+    Σᵢ Rᵢ with C B and twice the checked accuracy times Ω.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (k, N) or (N,)
+        Poles (per tail, or shared).
+    R : ndarray, shape (k, N, m) or (N, m)
+        Residues.
+    feedthrough : ndarray, shape (k, m) or (m,)
+        C B.
+    accuracy : ndarray, shape (k,), or float
+        Checked accuracy of the modal form.
+    lo : ndarray, shape (k,)
+        Ω of each tail (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (k, m)
+    """
+    k = lo.size
+    lam = np.broadcast_to(lam, (k, lam.shape[-1]))
+    R = np.broadcast_to(R, (k, *R.shape[-2:]))
+    cab = np.abs(np.einsum("kn,knm->km", lam + 0j, R))
+    above = np.maximum(lam.imag, lo[:, None])  # the closest ω ≥ Ω to Im λ
+    d = np.hypot(lam.real, above - lam.imag)
+    rest = np.einsum("kn,knm->km", np.abs(lam) ** 2 / d, np.abs(R))
+    mismatch = np.abs(feedthrough - R.sum(axis=1))
+    return (cab + rest) / lo[:, None] + mismatch + 2.0 * (np.asarray(accuracy) * lo)[:, None]
 
 
 def _interval_sums(
@@ -438,7 +469,8 @@ def _product_terms(
 
     With a = a₀ + a₁δ + a₂δ² + r_a, |r_a| ≤ h³E_a (likewise g) and |δ| ≤ h,
     a g = p₀ + p₁δ + p₂δ² + p₃δ³ + p₄δ⁴ + r_a g + a_p r_g (a_p the polynomial part of a), so
-    |a g − p₀ − p₁δ − p₂δ²| ≤ h³ (|p₃| + h|p₄| + E_a max|g| + max|a_p| E_g). The forms agree
+    |a g − p₀ − p₁δ − p₂δ²| ≤ h³ (|a₁||g₂| + |a₂||g₁| + h|a₂||g₂| + E_a max|g| + max|a_p| E_g)
+    (|p₃| ≤ |a₁||g₂| + |a₂||g₁|, |p₄| = |a₂||g₂|). The forms agree
     with the model within eps_a and eps_g, so the product within
     eps_a (max|g| + eps_g) + max|a| eps_g.
 
@@ -455,7 +487,7 @@ def _product_terms(
     G0, G1, G2 = np.abs(g0), np.abs(g1), np.abs(g2)
     g_max = G0 + h * (G1 + h * (G2 + h * Eg))
     a_poly = A0 + h * (A1 + h * A2)
-    third = np.abs(a1 * g2 + a2 * g1) + h * A2 * G2 + Ea * g_max + a_poly * Eg
+    third = A1 * G2 + A2 * (G1 + h * G2) + Ea * g_max + a_poly * Eg
     accuracy = eps_a * (g_max + eps_g) + (a_poly + h**3 * Ea) * eps_g
     return a0 * g0, a1 * g0 + a0 * g1, a2 * g0 + a1 * g1 + a0 * g2, third, accuracy
 
@@ -679,13 +711,8 @@ class FactoredModalForm:
         s Y = s Y₀ + (s n) gᵀ with s H bounded as in :meth:`ModalForm.tail` and
         |g_j(jω) − d_j| ≤ Σᵢ |Rᵢ| / dᵢ, dᵢ = min_{ω ≥ Ω} |jω − λᵢ|; det(s Y) from the entries.
         """
-        lam, R = self.poles, self.residues.reshape(-1, 6)
-        cab = np.abs((lam + 0j) @ R)
-        above = np.maximum(lam.imag, lo[:, None])
-        d = np.hypot(lam.real, above - lam.imag)
-        rest = (np.abs(lam) ** 2 / d) @ np.abs(R)
-        mismatch = np.abs(self.feedthrough.reshape(6) - R.sum(axis=0))
-        rH = ((cab + rest) / lo[:, None] + mismatch + 2.0 * self.accuracy * lo[:, None]).reshape(
+        R = self.residues.reshape(-1, 6)
+        rH = _tail_radius(self.poles, R, self.feedthrough.reshape(6), self.accuracy, lo).reshape(
             -1, 2, 3
         )
         CB = self.feedthrough

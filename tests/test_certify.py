@@ -15,7 +15,8 @@ from scipy.optimize import minimize
 from compliant.errors import GridLimitedWarning
 from compliant.response import FrequencyResponse
 from compliant.robust import nominal_stability, robust_stability_margin
-from compliant.robust.certify import ModalForm, excluded, hull_rectangle
+from compliant.robust.certify import IntervalBound, ModalForm, excluded, hull_rectangle
+from compliant.robust.exact import Rectangle, zero_in_rectangles
 from compliant.robust.search import zero_exists
 from compliant.uncertainty import UncertainImpedance
 
@@ -235,3 +236,65 @@ def test_complex_crossing_of_a_decoupled_port():
     assert d["c_o"] == pytest.approx(-1.0, abs=1e-5)
     w = np.sqrt(d["k_o"] / (1 + d["m_o"]))
     assert res.critical_frequency == pytest.approx(w, rel=1e-4)
+
+
+def test_exclusion_is_sound_on_explicit_interval_families():
+    """``excluded`` on families q(t) = q_c + t·step + e (|t| ≤ 1, |e| ≤ rest) for Y_oo, Y_ee and
+    det Y, with thin tall rectangles as for a stiff environment: wherever it excludes, no member
+    of the family (t on 41 points, e at ±rest along 8 directions) has a zero in the rectangles;
+    and it excludes most problems whose members all lack one."""
+    rng = np.random.default_rng(5)
+    n = 4000
+    cplx = lambda scale, size=n: scale * (rng.normal(size=size) + 1j * rng.normal(size=size))  # noqa: E731
+    yc = np.stack([cplx(1.0), cplx(1.0), cplx(0.3)], axis=-1)
+    step = yc * cplx(0.02, (n, 3))
+    rest = np.abs(yc) * 10 ** rng.uniform(-6, -3, (n, 3))
+    ro = Rectangle(cplx(1.0), 10 ** rng.uniform(-1.5, 0, n), 10 ** rng.uniform(-1.5, 0, n))
+    re = Rectangle(cplx(1.0), 10 ** rng.uniform(-2, -1, n), 10 ** rng.uniform(-0.5, 0.5, n))
+    centre = np.zeros((n, 2, 2), complex)
+    centre[:, 0, 0], centre[:, 1, 1] = yc[:, 0], yc[:, 1]
+    radius = np.zeros((n, 2, 2))
+    radius[:, 0, 0], radius[:, 1, 1] = (np.abs(step) + rest)[:, :2].T
+    bound = IntervalBound(centre, radius, yc[:, 2], np.abs(step[:, 2]) + rest[:, 2], step, rest)
+    out = excluded(bound, ro, re)
+    any_zero = np.zeros(n, dtype=bool)
+    directions = np.exp(2j * np.pi * np.arange(8) / 8)
+    for t in np.linspace(-1.0, 1.0, 41):
+        for d in (0.0, *directions):
+            y = yc + t * step + d * rest
+            any_zero |= zero_in_rectangles(y[:, 0], y[:, 1], y[:, 2], ro, re)
+    assert not np.any(out & any_zero)
+    assert 0.1 < any_zero.mean() < 0.9
+    assert out.sum() > 0.8 * (~any_zero).sum()
+
+
+def test_directed_growth_bounds_the_displacement_of_the_zero():
+    """The enlargements of ``_directed_growth`` bound Re and Im of Φ/β(z) (the displacement of
+    the Möbius image) for z, Z sampled in the rectangles, t ∈ [−1, 1] and remainders e inside
+    their bounds, where |β(z)| ≥ g = min |β| over the first rectangle."""
+    from compliant.robust.certify import _directed_growth, _min_modulus
+
+    rng = np.random.default_rng(8)
+    n, k = 3000, 64
+    cplx = lambda scale, size=n: scale * (rng.normal(size=size) + 1j * rng.normal(size=size))  # noqa: E731
+    y_b, y_det = cplx(1.0), cplx(0.3)
+    s_a, s_b, s_det = cplx(0.02), cplx(0.02), cplx(0.006)
+    q = 10 ** rng.uniform(-6, -3, (n, 3))
+    first = (cplx(1.0), 10 ** rng.uniform(-1.5, 0, n), 10 ** rng.uniform(-1.5, 0, n))
+    second = (cplx(1.0), 10 ** rng.uniform(-2, -1, n), 10 ** rng.uniform(-0.5, 0.5, n))
+    reach = [np.abs(r[0]) + np.hypot(r[1], r[2]) for r in (first, second)]
+    rest = q[:, 0] * reach[0] + q[:, 1] * reach[1] + q[:, 2] * reach[0] * reach[1]
+    g = _min_modulus(y_b, y_det, first)
+    grow_a, grow_b = _directed_growth(s_a, s_b, s_det, y_b, y_det, first, second, g, rest)
+    finite = np.isfinite(grow_a)
+    assert finite.mean() > 0.9
+    u = lambda: rng.uniform(-1, 1, (k, n))  # noqa: E731
+    z = first[0] + first[1] * u() + 1j * first[2] * u()
+    Z = second[0] + second[1] * u() + 1j * second[2] * u()
+    t = u()
+    e = [q[:, i] * rng.uniform(0, 1, (k, n)) * np.exp(2j * np.pi * u()) for i in range(3)]
+    phi = t * (s_a * z + (s_b + s_det * z) * Z) + e[0] * z + e[1] * Z + e[2] * z * Z
+    shift = phi / (y_b + y_det * z)
+    slack = 1 + 1e-9
+    assert np.all(np.abs(shift.real)[:, finite] <= grow_a[finite] * slack)
+    assert np.all(np.abs(shift.imag)[:, finite] <= grow_b[finite] * slack)

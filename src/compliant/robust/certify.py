@@ -844,9 +844,8 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
     s, q = bound.step, bound.rest
     zo, ze = _vertices(ro)[:, :, None], _vertices(re)[:, None, :]
     first = np.abs(s[:, 0, None, None] * zo + ze * (s[:, 1, None, None] + s[:, 2, None, None] * zo))
-    rho = (
-        first.max(axis=(1, 2)) + q[:, 0] * reach_o + q[:, 1] * reach_e + q[:, 2] * reach_o * reach_e
-    )
+    rest = q[:, 0] * reach_o + q[:, 1] * reach_e + q[:, 2] * reach_o * reach_e
+    rho = first.max(axis=(1, 2)) + rest
     out = np.zeros(y1.shape, dtype=bool)
     for swap in (False, True):
         # Enlarge the second rectangle by ρ / min over the first of |y_second + det z|.
@@ -862,14 +861,64 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
             beta0 = np.where((y3 != 0) & np.isfinite(beta0) & (beta0 > 0), beta0, 0.0)
             g = np.maximum(g, beta0)
             grow = np.where(g > 0, rho / g, np.inf)
+        sa, sb = (s[:, 1], s[:, 0]) if swap else (s[:, 0], s[:, 1])
+        grow_a, grow_b = _directed_growth(sa, sb, s[:, 2], yb, y3, first, second, g, rest)
         todo = np.flatnonzero(~out & np.isfinite(grow))
         if not todo.size:
             continue
-        wide = (second[0][todo], second[1][todo] + grow[todo], second[2][todo] + grow[todo])
+        wide = (
+            second[0][todo],
+            second[1][todo] + np.fmin(grow, grow_a)[todo],
+            second[2][todo] + np.fmin(grow, grow_b)[todo],
+        )
         own = Rectangle(*(x[todo] for x in first))
         zero = zero_possible(ya[todo], yb[todo], y3[todo], own, Rectangle(*wide))
         out[todo[~zero]] = True
     return out
+
+
+def _directed_growth(
+    s_a: NDArray,
+    s_b: NDArray,
+    s_det: NDArray,
+    y_b: NDArray,
+    y_det: NDArray,
+    first: tuple[NDArray, ...],
+    second: tuple[NDArray, ...],
+    g: NDArray,
+    rest: NDArray,
+) -> tuple[NDArray, NDArray]:
+    """Real and imaginary enlargements of the second rectangle that follow the zero's motion.
+
+    At a zero, α + β Z = −Φ with α = 1 + y_a z, β = y_b + det z (z in the first rectangle, Z in
+    the second) and Φ = t (s_a z + (s_b + s_det z) Z) + E, |E| ≤ ``rest``, t ∈ [−1, 1]; so the
+    Möbius image N(z) = −α/β = Z + Φ/β with Φ/β = t (μ(z) + Z λ(z)) + E/β, μ = s_a z/β,
+    λ = (s_b + s_det z)/β. λ(z) = λ_c + (z − z_c)(s_det β_c − (s_b + s_det z_c) det)/(β β_c)
+    with z_c the first rectangle's centre, and |β| ≥ ``g`` wherever a zero can lie. For
+    Z = x + jy, Re(Z λ_c) = x Re λ_c − y Im λ_c: a motion along the rectangle's long side
+    (Z λ_c nearly real for a tall thin rectangle) enlarges the short side little, where the
+    isotropic bound ρ/g enlarges both sides alike. The caller takes the smaller of the two.
+
+    Returns
+    -------
+    grow_a, grow_b : ndarray
+        Enlargements of the real and imaginary half-widths (∞ where β_c = 0 or g = 0).
+    """
+    centre, a1, b1 = first
+    c2, a2, b2 = second
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        beta_c = y_b + y_det * centre
+        lam = (s_b + s_det * centre) / beta_c
+        spread = np.hypot(a1, b1) * np.abs(s_det * beta_c - (s_b + s_det * centre) * y_det)
+        d_lam = spread / (g * np.abs(beta_c))
+        reach1 = np.abs(centre) + np.hypot(a1, b1)
+        reach2 = np.abs(c2) + np.hypot(a2, b2)
+        x, y = np.abs(c2.real) + a2, np.abs(c2.imag) + b2
+        common = (np.abs(s_a) * reach1 + rest) / g + reach2 * d_lam
+        grow_a = x * np.abs(lam.real) + y * np.abs(lam.imag) + common
+        grow_b = x * np.abs(lam.imag) + y * np.abs(lam.real) + common
+    bad = ~np.isfinite(grow_a) | ~np.isfinite(grow_b) | (g <= 0)
+    return np.where(bad, np.inf, grow_a), np.where(bad, np.inf, grow_b)
 
 
 @dataclass(frozen=True)

@@ -315,3 +315,26 @@ def test_prefilter_never_rejects_a_zero():
     exact = zero_in_rectangles(yoo, yee, det, ro, re)
     assert 0.05 < exact.mean() < 0.95
     np.testing.assert_array_equal(zero_possible(yoo, yee, det, ro, re), exact)
+
+
+def test_prefilter_keeps_zeros_of_nearly_affine_maps():
+    """A zero placed inside thin rectangles of a nearly affine Möbius map (|det Z|/|Y| from
+    10⁻¹⁶ to 10⁻⁹, where the disk image's centre is a difference of two terms ~|Y|/|det|):
+    the prefilter must not round it away."""
+    rng = np.random.default_rng(1)
+    n = 20000
+
+    def c(size=n):
+        return rng.normal(size=size) + 1j * rng.normal(size=size)
+
+    y1, y2 = c(), c()
+    zo = c() * 10 ** rng.uniform(0, 3, n)
+    ratio = 10 ** rng.uniform(-16, -9, n)
+    y3 = ratio * np.abs(y2) / np.abs(zo) * np.exp(2j * np.pi * rng.uniform(size=n))
+    ze = -(1 + y1 * zo) / (y2 + y3 * zo)  # f(zo, ze) = 0
+    wo, we = np.abs(zo) * 10 ** rng.uniform(-6, -3, n), np.abs(ze) * 10 ** rng.uniform(-6, -3, n)
+    ro = Rectangle(zo + 0.3 * wo * (rng.uniform(-1, 1, n) + 1j * rng.uniform(-1, 1, n)), wo, wo)
+    re = Rectangle(ze + 0.3 * we * (rng.uniform(-1, 1, n) + 1j * rng.uniform(-1, 1, n)), we, we)
+    assert zero_in_rectangles(y1, y2, y3, ro, re).all()
+    assert zero_possible(y1, y2, y3, ro, re).all()
+    assert zero_possible(y2, y1, y3, re, ro).all()

@@ -42,6 +42,9 @@ def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
         return (np.abs(d.real) <= a) & (np.abs(d.imag) <= b)
 
 
+#: Relative rounding allowance of the prefilter's disk images (a few hundred ulps).
+ROUNDING = 1e-13
+
 #: Elements per block of the exact test (bounds the memory of its 16 stacked crossings).
 SEARCH_BLOCK = 1024
 
@@ -303,15 +306,22 @@ def _image_may_meet(
         beta = -(1.0 + y_a * p) / det_y
         q = center_s - p
         gap = np.abs(q) ** 2 - rho_s**2
-        center = alpha + beta * np.conj(q) / gap
+        term = beta * np.conj(q) / gap
+        center = alpha + term
         radius = np.abs(beta) * rho_s / gap
+        # Rounding: α and the term cancel when the map is nearly affine (both ~|y_a|/|det|
+        # against a centre ~|N|), and gap cancels when the disk nearly reaches the pole.
+        cond = np.abs(q) ** 2 / gap
+        error = ROUNDING * ((np.abs(alpha) + np.abs(term) * cond) + radius * cond)
         center_aff = -(1.0 + y_a * center_s) / y_b
         radius_aff = np.abs(y_a / y_b) * rho_s
+        error_aff = ROUNDING * (1.0 + np.abs(y_a * center_s)) / np.abs(y_b)
         center = np.where(affine, center_aff, center)
         radius = np.where(affine, radius_aff, radius)
+        error = np.where(affine, error_aff, error)
         d = center - center_t
         far = np.hypot(np.maximum(np.abs(d.real) - a_t, 0.0), np.maximum(np.abs(d.imag) - b_t, 0.0))
-        slack = 1e-12 * (np.abs(center_t) + np.hypot(a_t, b_t))
+        slack = 1e-12 * (np.abs(center_t) + np.hypot(a_t, b_t)) + error
         miss = far > radius * (1.0 + 1e-9) + slack
     return ~(miss & (affine | (gap > 0)))
 

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from compliant._frequency import det2
 from compliant._validation import freeze_arrays
-from compliant.robust.exact import Rectangle, zero_possible
+from compliant.robust.exact import Rectangle, rectangle_corners, zero_possible
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
@@ -786,14 +786,6 @@ def tail_rectangle(
     return _floored(centre, 0.5 * (re_hi - re_lo), 0.5 * (im_hi - im_lo))
 
 
-def _vertices(rect: tuple[NDArray, ...]) -> NDArray:
-    """The four corners of rectangles (centre, a, b), shape (n, 4)."""
-    centre, a, b = rect
-    sa = np.array([-1.0, -1.0, 1.0, 1.0])
-    sb = np.array([-1.0, 1.0, -1.0, 1.0])
-    return centre[:, None] + sa * a[:, None] + 1j * sb * b[:, None]
-
-
 def _floored(centre: NDArray, a: NDArray, b: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     floor = WIDTH_FLOOR * np.abs(centre)
     return centre, np.maximum(a, floor), np.maximum(b, floor)
@@ -842,7 +834,8 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
     reach_o = np.abs(ro[0]) + np.hypot(ro[1], ro[2])
     reach_e = np.abs(re[0]) + np.hypot(re[1], re[2])
     s, q = bound.step, bound.rest
-    zo, ze = _vertices(ro)[:, :, None], _vertices(re)[:, None, :]
+    zo = rectangle_corners(Rectangle(*ro))[0].T[:, :, None]
+    ze = rectangle_corners(Rectangle(*re))[0].T[:, None, :]
     first = np.abs(s[:, 0, None, None] * zo + ze * (s[:, 1, None, None] + s[:, 2, None, None] * zo))
     rest = q[:, 0] * reach_o + q[:, 1] * reach_e + q[:, 2] * reach_o * reach_e
     rho = first.max(axis=(1, 2)) + rest

@@ -13,12 +13,20 @@ exact up to floating-point rounding, and vectorized over any leading axes.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Rectangle", "disks_may_meet", "zero_in_rectangles", "zero_possible", "zero_witness"]
+__all__ = [
+    "Rectangle",
+    "disks_may_meet",
+    "rectangle_corners",
+    "zero_in_rectangles",
+    "zero_possible",
+    "zero_witness",
+]
 
 
 class Rectangle(NamedTuple):
@@ -136,20 +144,54 @@ def zero_in_rectangles(
     ndarray of bool
         Broadcast shape of the inputs.
     """
+    return _in_blocks(_decide_block, (bool,), y_oo, y_ee, det_y, operator, environment)[0]
+
+
+def _problems(
+    y_oo: NDArray, y_ee: NDArray, det_y: NDArray, operator: Rectangle, environment: Rectangle
+) -> tuple[tuple[int, ...], list[NDArray]]:
+    """The broadcast shape of the problems and their nine arrays, flattened."""
     args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
-    flat = [np.ravel(x) for x in args]
+    return args[0].shape, [np.ravel(x) for x in args]
+
+
+def _as_problem(flat: list[NDArray]) -> tuple[NDArray, NDArray, NDArray, Rectangle, Rectangle]:
+    """(y_oo, y_ee, det_y, operator, environment) from the nine flat arrays."""
+    return (*flat[:3], Rectangle(*flat[3:6]), Rectangle(*flat[6:]))
+
+
+def _in_blocks(
+    block: Callable[..., NDArray | tuple[NDArray, ...]],
+    kinds: tuple[type, ...],
+    *problem: NDArray | Rectangle,
+) -> tuple[NDArray, ...]:
+    """``block`` on runs of :data:`SEARCH_BLOCK` problems (bounding the memory of the 16
+    stacked crossings); one output per entry of ``kinds`` (bool, or complex filled with NaN),
+    each of the problems' broadcast shape."""
+    shape, flat = _problems(*problem)
     n = flat[0].size
-    hit = np.zeros(n, dtype=bool)
+    outs = [np.zeros(n, bool) if k is bool else np.full(n, np.nan + 0j) for k in kinds]
     for start in range(0, n, SEARCH_BLOCK):
         sl = slice(start, start + SEARCH_BLOCK)
-        y = [x[sl] for x in flat]
-        hit[sl] = _decide_block(*y[:3], Rectangle(*y[3:6]), Rectangle(*y[6:]))
-    return hit.reshape(args[0].shape)
+        result = block(*_as_problem([x[sl] for x in flat]))
+        for out, value in zip(outs, result if len(kinds) > 1 else (result,), strict=True):
+            out[sl] = value
+    return tuple(out.reshape(shape) for out in outs)
 
 
-def _corners(rect: Rectangle) -> tuple[NDArray, NDArray]:
-    """Corners P (4, n) of rectangles, counter-clockwise from the lower left, and the edge
-    vectors D = P[k+1] − P[k]."""
+def rectangle_corners(rect: Rectangle) -> tuple[NDArray, NDArray]:
+    """Corners of rectangles, counter-clockwise from the lower left, and their edge vectors.
+
+    Parameters
+    ----------
+    rect : Rectangle
+        n rectangles (1-D arrays).
+
+    Returns
+    -------
+    P, D : ndarray, shape (4, n), complex
+        Corners and edges D[k] = P[k+1] − P[k].
+    """
     signs = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)])
     P = rect.center + signs[:, :1] * rect.a + 1j * signs[:, 1:] * rect.b
     return P, np.roll(P, -1, axis=0) - P
@@ -168,7 +210,7 @@ def _decide_block(
     with np.errstate(invalid="ignore", divide="ignore"):
         m_center = -(1.0 + y_ee * center_e) / (y_oo + det_y * center_e)
     hit = _inside(m_center, *operator)
-    P, D = _corners(operator)
+    P, D = rectangle_corners(operator)
     with np.errstate(invalid="ignore", divide="ignore"):
         w_p = -(1.0 + y_oo * P) / (y_ee + det_y * P)
     hit |= _inside(w_p, center_e, a_e, b_e).any(axis=0)
@@ -198,28 +240,9 @@ def zero_witness(
     z_o, z_e : ndarray, complex
         Impedance values in the rectangles with f(Z_o, Z_e) = 0.
     """
-    return _search(y_oo, y_ee, det_y, operator, environment)
-
-
-def _search(
-    y_oo: NDArray,
-    y_ee: NDArray,
-    det_y: NDArray,
-    operator: Rectangle,
-    environment: Rectangle,
-) -> tuple[NDArray, NDArray, NDArray]:
-    args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
-    shape = args[0].shape
-    flat = [np.ravel(x) for x in args]
-    n = flat[0].size
-    hit = np.zeros(n, dtype=bool)
-    z_o = np.full(n, np.nan + 0j)
-    z_e = np.full(n, np.nan + 0j)
-    for start in range(0, n, SEARCH_BLOCK):
-        sl = slice(start, start + SEARCH_BLOCK)
-        y = [x[sl] for x in flat]
-        hit[sl], z_o[sl], z_e[sl] = _search_block(*y[:3], Rectangle(*y[3:6]), Rectangle(*y[6:]))
-    return hit.reshape(shape), z_o.reshape(shape), z_e.reshape(shape)
+    return _in_blocks(
+        _search_block, (bool, complex, complex), y_oo, y_ee, det_y, operator, environment
+    )
 
 
 def _search_block(
@@ -229,7 +252,7 @@ def _search_block(
     operator: Rectangle,
     environment: Rectangle,
 ) -> tuple[NDArray, NDArray, NDArray]:
-    """:func:`_search` on 1-D arrays: two containments, then the 16 arc-side crossings."""
+    """:func:`zero_witness` on 1-D arrays: two containments, then the 16 arc-side crossings."""
     (center_o, a_o, b_o), (center_e, a_e, b_e) = operator, environment
     nan = np.full(y_oo.shape, np.nan + 0j)
     # Containment 1: the centre of R_e maps into R_o (M(z) = −(1 + Y_ee z)/(Y_oo + det z)).
@@ -238,7 +261,7 @@ def _search_block(
     hit = _inside(m_center, center_o, a_o, b_o)
     z_o = np.where(hit, m_center, nan)
     z_e = np.where(hit, center_e, nan)
-    P, D = _corners(operator)  # (4, n)
+    P, D = rectangle_corners(operator)  # (4, n)
     # Containment 2: a corner of R_o maps (through M⁻¹) into R_e; it lies on ∂W.
     with np.errstate(invalid="ignore", divide="ignore"):
         w_p = -(1.0 + y_oo * P) / (y_ee + det_y * P)
@@ -281,14 +304,13 @@ def disks_may_meet(
     ----------
     As for :func:`zero_in_rectangles`.
     """
-    maybe = _image_may_meet(y_oo, y_ee, det_y, operator, environment)
+    shape, flat = _problems(y_oo, y_ee, det_y, operator, environment)
+    maybe = _image_may_meet(*_as_problem(flat))
     both = np.flatnonzero(maybe)
     if both.size:
-        pick = lambda xs: [np.ravel(x)[both] for x in xs]  # noqa: E731
-        args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
-        y, ro, re = pick(args[:3]), Rectangle(*pick(args[3:6])), Rectangle(*pick(args[6:]))
-        maybe.flat[both] = _image_may_meet(y[1], y[0], y[2], re, ro)
-    return maybe
+        yo, ye, det, ro, re = _as_problem([x[both] for x in flat])
+        maybe[both] = _image_may_meet(ye, yo, det, re, ro)
+    return maybe.reshape(shape)
 
 
 def _image_may_meet(
@@ -339,11 +361,9 @@ def zero_possible(
     ----------
     As for :func:`zero_in_rectangles`.
     """
-    args = np.broadcast_arrays(y_oo, y_ee, det_y, *operator, *environment)
-    out = np.zeros(args[0].shape, dtype=bool)
-    y, ro, re = args[:3], Rectangle(*args[3:6]), Rectangle(*args[6:])
-    maybe = np.flatnonzero(disks_may_meet(*y, ro, re))
+    shape, flat = _problems(y_oo, y_ee, det_y, operator, environment)
+    out = np.zeros(flat[0].size, dtype=bool)
+    maybe = np.flatnonzero(disks_may_meet(*_as_problem(flat)))
     if maybe.size:
-        pick = lambda xs: [x.ravel()[maybe] for x in xs]  # noqa: E731
-        out.flat[maybe] = zero_in_rectangles(*pick(y), Rectangle(*pick(ro)), Rectangle(*pick(re)))
-    return out
+        out[maybe] = zero_in_rectangles(*_as_problem([x[maybe] for x in flat]))
+    return out.reshape(shape)

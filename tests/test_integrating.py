@@ -277,8 +277,11 @@ def test_kuka_grid_mixing_integrating_and_not_equals_single_margins(kuka):
         one = robust_stability_margin(
             TwoPort.from_robot(*kuka, regulator_o=grid.at(index)), HUMAN, WALL, axis="z"
         )
-        assert res.margin[index] == pytest.approx(one.margin, rel=1e-9)
-        assert res.lower[index] == pytest.approx(one.lower, rel=1e-9)
+        # Both brackets are certified, so each margin lies above the other's lower bound;
+        # the searches may visit different frequencies (the batch prunes against its own
+        # running minima), so the margins agree to the tolerance, not to the digit.
+        assert one.lower <= res.margin[index] and res.lower[index] <= one.margin
+        assert res.margin[index] == pytest.approx(one.margin, rel=1e-6)
     verdict = complementary_stability(tp, HUMAN, WALL, axis="z")
     assert np.array_equal(verdict, res.complementary_stable)
 

@@ -55,6 +55,8 @@ ROUNDING = 1e-13
 
 #: Elements per block of the exact test (bounds the memory of its 16 stacked crossings).
 SEARCH_BLOCK = 1024
+#: Problems per block of :func:`zero_possible` (its prefilter's temporaries stay in cache).
+PREFILTER_BLOCK = 32768
 
 
 def _arc_crossings(
@@ -363,7 +365,10 @@ def zero_possible(
     """
     shape, flat = _problems(y_oo, y_ee, det_y, operator, environment)
     out = np.zeros(flat[0].size, dtype=bool)
-    maybe = np.flatnonzero(disks_may_meet(*_as_problem(flat)))
-    if maybe.size:
-        out[maybe] = zero_in_rectangles(*_as_problem([x[maybe] for x in flat]))
+    # Runs of PREFILTER_BLOCK problems keep the prefilter's temporaries in cache.
+    for start in range(0, out.size, PREFILTER_BLOCK):
+        block = [x[start : start + PREFILTER_BLOCK] for x in flat]
+        maybe = np.flatnonzero(disks_may_meet(*_as_problem(block)))
+        if maybe.size:
+            out[start + maybe] = zero_in_rectangles(*_as_problem([x[maybe] for x in block]))
     return out.reshape(shape)

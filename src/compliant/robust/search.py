@@ -24,6 +24,8 @@ REFINE_ROUNDS = 16
 ROUND_TESTS = 4096
 #: Most κ levels tested per pair and round.
 MAX_LEVELS_PER_ROUND = 15
+#: A pruned grid search first brackets every SCOUT_STEP-th frequency.
+SCOUT_STEP = 4
 
 
 #: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
@@ -114,21 +116,37 @@ def kappa_search(
     tol: float,
     prune: bool,
 ) -> tuple[NDArray, NDArray]:
-    """Brackets of κ(ω) on a common grid, shape (..., n_omega)."""
+    """Brackets of κ(ω) on a common grid, shape (..., n_omega).
+
+    With ``prune``, every :data:`SCOUT_STEP`-th frequency is searched first; the running
+    minima found there prune the other frequencies from their first test on, so most pairs
+    cost a single exact test. The pruned brackets keep their meaning (a valid lower bound, hi
+    NaN where the pair cannot lower its two-port's minimum).
+    """
     batch = Y.shape[:-3]
     n_pt, n_w = int(np.prod(batch)), omega.size
-    pt = np.repeat(np.arange(n_pt), n_w)
-    lo, hi = kappa_brackets(
-        Y.reshape(n_pt * n_w, 2, 2),
-        np.tile(omega, n_pt),
-        pt,
-        n_pt,
-        operator,
-        environment,
-        cap,
-        tol,
-        prune,
-    )
+    Yf = Y.reshape(n_pt, n_w, 2, 2)
+    lo, hi = np.empty((n_pt, n_w)), np.empty((n_pt, n_w))
+    scout = np.arange(0, n_w, SCOUT_STEP) if prune else np.arange(n_w)
+    others = np.setdiff1d(np.arange(n_w), scout)
+    best = None
+    for cols in (scout, others):
+        if not cols.size:
+            continue
+        lo_c, hi_c = kappa_brackets(
+            Yf[:, cols].reshape(-1, 2, 2),
+            np.tile(omega[cols], n_pt),
+            np.repeat(np.arange(n_pt), cols.size),
+            n_pt,
+            operator,
+            environment,
+            cap,
+            tol,
+            prune,
+            start=best,
+        )
+        lo[:, cols], hi[:, cols] = lo_c.reshape(n_pt, -1), hi_c.reshape(n_pt, -1)
+        best = np.min(np.where(np.isnan(hi[:, cols]), np.inf, hi[:, cols]), axis=1)
     return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
 
 

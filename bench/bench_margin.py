@@ -3,8 +3,12 @@
 One run measures, on the 50 × 50 (β_o/c_v, m_v/c_v) admittance grid with the human and
 stiff-environment boxes:
 - the exact margin map (all 2,500 two-ports at once) with the certified frequency search
-  (the default) and with the grid search on the seed's 200 frequencies;
+  (the default), with the grid search refined between grid points on the extended grid (the
+  default before the certified search, and the baseline of its speed target: "no slower than
+  2x"), and with the grid search on the seed's 200 frequencies alone;
 - the stable/unstable classification of the grid (margin ≥ 1);
+in ROUNDS rounds of alternating order (medians and ranges reported, and the certified/refined
+ratio per round);
 - the μ path of :mod:`compliant.robust.mu` (slycot ``ab13md`` upper bound, verified lower
   bound, peak zoom) on the extended grid (450 frequencies in [1e-4, 1e5] rad/s), timed on a
   random sample of nominally stable grid points and extrapolated to the 2,500 points. The
@@ -12,7 +16,8 @@ stiff-environment boxes:
   per frequency (individually timed calls) and per two-port (the whole search);
 and checks that the exact margins lie within the μ bounds at the sampled points.
 
-Run: ``.venv/bin/python bench/bench_margin.py [--samples N]`` (or ``make bench``); N ≥ 20.
+Run: ``.venv/bin/python bench/bench_margin.py [--samples N] [--maps-only]`` (or ``make bench``);
+N ≥ 20; ``--maps-only`` times the exact maps and the classification and skips the μ path.
 """
 
 from __future__ import annotations
@@ -32,6 +37,17 @@ from compliant.twoport import DEFAULT_OMEGA, TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
 N_SAMPLE = 20
+#: Rounds of the timed map searches (medians are reported).
+ROUNDS = 3
+#: The timed searches: the default certified search; the grid search with refinement on the
+#: extended grid (the default before the certified search, the baseline of its speed target);
+#: the seed's grid search on the 200 frequencies alone.
+SEARCHES = {
+    "certified": {},
+    "refined": {"search": "refined"},
+    "grid": {"search": "grid", "extend": False},
+}
+ORDER = ("certified", "refined", "grid", "class")
 #: ab13md calls timed one by one per sampled two-port (at random grid frequencies).
 N_CALLS = 20
 AXIS = "z"
@@ -43,7 +59,7 @@ def _spread(x: np.ndarray, unit: str, scale: float = 1.0) -> str:
     return ", ".join(f"{name} {v:.3g} {unit}" for name, v in stats.items())
 
 
-def main(n_sample: int = N_SAMPLE) -> None:
+def main(n_sample: int = N_SAMPLE, maps_only: bool = False) -> None:
     if n_sample < 20:
         raise SystemExit("sample at least 20 two-ports: the μ cost per call is heavy-tailed")
     robot = kuka_lwr4()
@@ -55,26 +71,55 @@ def main(n_sample: int = N_SAMPLE) -> None:
     w = DEFAULT_OMEGA
     n_map = grid.batch_shape[0] * grid.batch_shape[1]
 
-    timings = {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the grid search warns that it is grid-limited
-        t0 = time.perf_counter()
+    def run(name: str) -> tuple[float, object]:
         twoport = TwoPort.from_robot(robot, q, regulator_o=grid)
-        exact = robust_stability_margin(twoport, human, wall, omega=w, axis=AXIS)
-        timings["certified"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        twoport = TwoPort.from_robot(robot, q, regulator_o=grid)
-        seed_grid = robust_stability_margin(
-            twoport, human, wall, omega=w, axis=AXIS, search="grid", extend=False
-        )
-        timings["grid"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    classes = complementary_stability(
-        TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w, axis=AXIS
-    )
-    timings["class"] = time.perf_counter() - t0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the grid searches warn that they are grid-limited
+            if name == "class":
+                out = complementary_stability(twoport, human, wall, omega=w, axis=AXIS)
+            else:
+                options = SEARCHES[name]
+                out = robust_stability_margin(twoport, human, wall, omega=w, axis=AXIS, **options)
+        return time.perf_counter() - t0, out
+
+    # Rounds in alternating order, so that neither search always pays the process's warm-up.
+    times: dict[str, list[float]] = {name: [] for name in ORDER}
+    for r in range(ROUNDS):
+        for name in ORDER if r % 2 == 0 else ORDER[::-1]:
+            elapsed, out = run(name)
+            times[name].append(elapsed)
+            if r == 0:
+                if name == "certified":
+                    exact = out
+                elif name == "grid":
+                    seed_grid = out
+                elif name == "class":
+                    classes = out
+    timings = {name: float(np.median(t)) for name, t in times.items()}
+    ratios = np.array(times["certified"]) / np.array(times["refined"])
     agree = np.mean(classes == exact.complementary_stable)
-    print(f"exact maps and classification done in {sum(timings.values()):.1f} s", flush=True)
+    optimistic = np.mean(seed_grid.margin > exact.margin * (1 + 1e-6))
+    spread = lambda name: f"[{min(times[name]):.2f}-{max(times[name]):.2f}]"  # noqa: E731
+    print(
+        f"exact margin map (medians of {ROUNDS} rounds, range in brackets): certified "
+        f"frequency search {timings['certified']:.2f} s {spread('certified')}; grid search "
+        f"with refinement on the extended grid {timings['refined']:.2f} s {spread('refined')}; "
+        f"grid search on the seed's {w.size} frequencies {timings['grid']:.2f} s "
+        f"{spread('grid')} (margin above the certified one at {optimistic:.1%} of the points)"
+    )
+    print(
+        f"ratio certified/refined grid search per round: "
+        f"{', '.join(f'{x:.2f}' for x in ratios)} (median {np.median(ratios):.2f}); "
+        f"certified/seed grid {timings['certified'] / timings['grid']:.1f}"
+    )
+    print(
+        f"classification margin >= 1: {timings['class']:.2f} s {spread('class')} (agrees with "
+        f"the certified map on {agree:.1%}); complementary stable "
+        f"{np.mean(exact.complementary_stable):.1%}"
+    )
+    if maps_only:
+        return
 
     # μ sample: the whole μ search per two-port, and single ab13md calls timed one by one.
     w_mu = extended_grid(w)
@@ -113,17 +158,6 @@ def main(n_sample: int = N_SAMPLE) -> None:
             lo, hi = exact.lower[i, j], exact.upper[i, j]
             inside += res.margin_lower <= hi * (1 + 1e-9) and res.margin_upper >= lo * (1 - 1e-9)
 
-    optimistic = np.mean(seed_grid.margin > exact.margin * (1 + 1e-6))
-    print(
-        f"exact margin map, certified frequency search: {timings['certified']:.2f} s; "
-        f"grid search on the seed's {w.size} frequencies: {timings['grid']:.2f} s "
-        f"(margin above the certified one at {optimistic:.1%} of the points); ratio "
-        f"certified/grid {timings['certified'] / timings['grid']:.1f}"
-    )
-    print(
-        f"classification margin >= 1: {timings['class']:.2f} s (agrees with the certified map on "
-        f"{agree:.1%}); complementary stable {np.mean(exact.complementary_stable):.1%}"
-    )
     print(f"mu path on {w_mu.size} frequencies + peak zoom, {n_sample} sampled two-ports:")
     print(f"  ab13md per frequency ({len(per_call)} calls timed): {_spread(per_call, 'ms', 1e3)}")
     print(f"  verified lower bound per frequency: {_spread(per_lower, 'ms', 1e3)}")
@@ -150,4 +184,6 @@ def main(n_sample: int = N_SAMPLE) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=N_SAMPLE, help="two-ports sampled (>= 20)")
-    main(parser.parse_args().samples)
+    parser.add_argument("--maps-only", action="store_true", help="time the exact maps, skip mu")
+    args = parser.parse_args()
+    main(args.samples, args.maps_only)

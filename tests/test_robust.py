@@ -14,6 +14,7 @@ from compliant.robust import (
     zero_witness,
 )
 from compliant.robust.exact import Rectangle, zero_possible
+from compliant.robust.search import SCOUT_STEP, kappa_search
 from compliant.twoport import OuterLoop, TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
@@ -338,3 +339,36 @@ def test_prefilter_keeps_zeros_of_nearly_affine_maps():
     assert zero_in_rectangles(y1, y2, y3, ro, re).all()
     assert zero_possible(y1, y2, y3, ro, re).all()
     assert zero_possible(y2, y1, y3, re, ro).all()
+
+
+def test_pruned_grid_search_keeps_every_minimum_and_valid_brackets():
+    """The pruned κ search (a scout on every SCOUT_STEP-th frequency, then one test per pair against
+    the running minima) against the unpruned one, two-port by two-port: the same minimum to
+    the bisection tolerance, lower ends that stay below κ(ω), and every finite bracket
+    holding κ(ω)."""
+    robot = kuka_lwr4()
+    # Every seventh point of the 50 x 50 map's axes: 25 of the 64 two-ports have a minimum
+    # below the mass cap, 19 of them off the scouted frequencies.
+    gains = np.logspace(-3, np.log10(0.3), 50)[::7]
+    taus = np.logspace(np.log10(0.002), np.log10(0.2), 50)[::7]
+    grid = Admittance(gain=gains[:, None], time_constant=taus)
+    tp = TwoPort.from_robot(robot, KUKA_LWR4_POSES["fig_2_13"], regulator_o=grid)
+    w = np.logspace(-1, 3.5, 91)
+    Y = tp.axis_response(w, "z")
+    cap, tol = min(HUMAN.mass_limit, WALL.mass_limit), 1e-7
+    lo_p, hi_p = kappa_search(Y, w, HUMAN, WALL, cap, tol, True)
+    lo_f, hi_f = kappa_search(Y, w, HUMAN, WALL, cap, tol, False)  # every pair bisected
+    finite = lambda h: np.where(np.isnan(h), np.inf, h)  # noqa: E731
+    least = finite(hi_f).min(-1)
+    off_scout = np.isfinite(least) & (finite(hi_f).argmin(-1) % SCOUT_STEP != 0)
+    assert off_scout.sum() >= 10
+    np.testing.assert_allclose(finite(hi_p).min(-1), least, rtol=3 * tol)
+    # A pair is pruned only where κ(ω) cannot lower its two-port's minimum.
+    pruned = np.isnan(hi_p)
+    assert pruned.sum() > 100
+    assert np.all(
+        hi_f[pruned] >= np.broadcast_to(least[..., None], pruned.shape)[pruned] * (1 - 3 * tol)
+    )
+    assert np.all(lo_p <= hi_f * (1 + 1e-12))
+    held = np.isfinite(hi_p) & np.isfinite(hi_f)
+    assert np.all((lo_p[held] <= hi_f[held] * (1 + 1e-12)) & (hi_p[held] >= lo_f[held]))

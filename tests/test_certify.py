@@ -298,3 +298,48 @@ def test_directed_growth_bounds_the_displacement_of_the_zero():
     slack = 1 + 1e-9
     assert np.all(np.abs(shift.real)[:, finite] <= grow_a[finite] * slack)
     assert np.all(np.abs(shift.imag)[:, finite] <= grow_b[finite] * slack)
+
+
+def test_grid_frequencies_are_not_evaluated_twice():
+    """``known``: midpoints on grid frequencies whose κ the grid search has bounded are
+    skipped. The certified brackets with and without the skip intersect, the skip never
+    evaluates a known frequency, and it evaluates fewer points."""
+    from compliant.robust.certify import _on_grid, certified_minimum
+    from compliant.robust.margin import _seed_intervals, extended_grid
+    from compliant.robust.search import kappa_brackets, kappa_search
+
+    grid = np.array([1.0, 2.0, 4.0])
+    np.testing.assert_array_equal(
+        _on_grid(np.array([1.0, 2.0 * (1 + 1e-13), 3.0, 4.0, 8.0]), grid),
+        [True, True, False, True, False],
+    )
+    assert not _on_grid(np.array([1.0]), np.zeros(0)).any()
+
+    sys = two_mass_robot(**REPRODUCER)
+    A, B, C = (np.asarray(x)[None] for x in (sys.A, sys.B, sys.C))
+    w = extended_grid(np.logspace(-2, 3.5, 200))
+    Y = np.stack([np.asarray(sys(1j * x)) for x in w])[None]
+    form = ModalForm.from_realization(A, B, C, w, Y)
+    cap, tol_b = min(HUMAN.mass_limit, WALL.mass_limit), 2.5e-7
+    _, hi = kappa_search(Y[0], w, HUMAN, WALL, cap, tol_b, False)
+    start = np.array([np.nanmin(hi)])
+    seen = {True: [], False: []}
+
+    def run(skip):
+        def evaluate(p, points, best):
+            seen[skip].append(points)
+            return kappa_brackets(form.at(p, points), points, p, 1, HUMAN, WALL, cap, tol_b,
+                                  True, start=best)  # fmt: skip
+
+        return certified_minimum(
+            form, _seed_intervals(w), start, evaluate, HUMAN, WALL, 1e-6,
+            known=w if skip else None,
+        )  # fmt: skip
+
+    with_skip, without = run(True), run(False)
+    assert with_skip.certified[0] and without.certified[0]
+    assert with_skip.lower[0] <= without.upper[0] and without.lower[0] <= with_skip.upper[0]
+    skipped, full = np.concatenate(seen[True]), np.concatenate(seen[False])
+    assert not _on_grid(skipped, w).any()
+    assert _on_grid(full, w).sum() > 10  # the first levels' midpoints are grid frequencies
+    assert skipped.size < full.size

@@ -954,6 +954,7 @@ def certified_minimum(
     stop_below: float | None = None,
     widen: bool = True,
     origin: NDArray | None = None,
+    known: NDArray | None = None,
 ) -> CertifiedSearch:
     """Branch and bound on frequency intervals until no zero can lie below (1 − tol)·upper.
 
@@ -985,6 +986,11 @@ def certified_minimum(
         Where each two-port's search starts (rad/s, below ``grid[-1]``): its first intervals
         are [origin, the next grid point] and the grid's intervals above it; the search then
         covers [origin, ∞). By default every two-port starts at ``grid[0]``.
+    known : ndarray, optional
+        Sorted frequencies where κ(ω) is already known not to lie below ``start`` by more than
+        the bisection tolerance of ``evaluate`` (the points of a grid search that produced
+        ``start``): a midpoint that falls on one (to 10⁻¹²) is not evaluated again. Skipping
+        an evaluation never affects what is certified, only how fast ``upper`` falls.
     """
     P = start.size
     upper = np.asarray(start, dtype=float).copy()
@@ -1044,6 +1050,9 @@ def certified_minimum(
         new_tail = 4.0 * tail_lo
         points = np.concatenate([mid, new_tail])
         owner = np.concatenate([p, tail_p])
+        if known is not None:
+            fresh = ~_on_grid(points, known)
+            points, owner = points[fresh], owner[fresh]
         if points.size:
             _, k_hi = evaluate(owner, points, upper)
             k_hi = np.where(np.isfinite(k_hi), k_hi, np.inf)
@@ -1068,6 +1077,15 @@ def certified_minimum(
         certified=~unresolved,
         intervals=count,
     )
+
+
+def _on_grid(points: NDArray, grid: NDArray) -> NDArray:
+    """Whether each point equals a frequency of the sorted ``grid`` to 10⁻¹² relative."""
+    if not grid.size:
+        return np.zeros(points.shape, dtype=bool)
+    i = np.clip(np.searchsorted(grid, points), 1, max(grid.size - 1, 1))
+    near = np.minimum(np.abs(points - grid[i - 1]), np.abs(points - grid[i % grid.size]))
+    return near <= 1e-12 * points
 
 
 def _excluded_grid(

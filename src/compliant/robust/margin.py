@@ -200,18 +200,20 @@ START_DECADES_BELOW = 1
 
 #: Density of the first intervals of the certified search (per decade, at most): bisection
 #: refines them where needed, and wide intervals far from the critical frequency cost less.
-SEED_DENSITY = 5.0
+SEED_DENSITY = 6.25
 
 
 def _seed_intervals(omega: NDArray) -> NDArray:
-    """Ends of the first intervals: the grid thinned to at most :data:`SEED_DENSITY` points
-    per decade, keeping its first and last frequency."""
-    keep = [0]
-    step = 10.0 ** (1.0 / SEED_DENSITY) * (1.0 - 1e-9)
-    for i in range(1, omega.size - 1):
-        if omega[i] >= omega[keep[-1]] * step:
-            keep.append(i)
-    keep.append(omega.size - 1)
+    """Ends of the first intervals: every stride-th frequency of the grid and its last, the
+    stride the largest power of two that keeps the grid's mean density at most
+    :data:`SEED_DENSITY` per decade. On a logarithmic grid the midpoints of the first levels of
+    bisection are then grid frequencies, where the grid search has already bounded κ."""
+    decades = np.log10(omega[-1] / omega[0]) if omega.size > 1 else 0.0
+    ratio = (omega.size - 1) / decades / SEED_DENSITY if decades > 0 else 1.0
+    stride = 2 ** int(np.floor(np.log2(ratio))) if ratio >= 1 else 1
+    keep = np.arange(0, omega.size, stride)
+    if keep[-1] != omega.size - 1:
+        keep = np.append(keep, omega.size - 1)
     return omega[keep]
 
 
@@ -670,8 +672,9 @@ def robust_stability_margin(
                 Yq, points, owner, best.size, operator, environment, cap, tol_b, True, start=best
             )
 
+        # κ ≥ start·(1 − tol_b) at every grid frequency: the search need not evaluate them.
         cs, covered = _certified_search(
-            prob, idx, w, low, start, evaluate, operator, environment, gap=gap
+            prob, idx, w, low, start, evaluate, operator, environment, gap=gap, known=w
         )
         covered_low = bool(np.all(covered))
         improved = np.zeros(n_pt, dtype=bool)

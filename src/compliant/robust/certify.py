@@ -887,10 +887,13 @@ def _directed_growth(
     the second) and Φ = t (s_a z + (s_b + s_det z) Z) + E, |E| ≤ ``rest``, t ∈ [−1, 1]; so the
     Möbius image N(z) = −α/β = Z + Φ/β with Φ/β = t (μ(z) + Z λ(z)) + E/β, μ = s_a z/β,
     λ = (s_b + s_det z)/β. λ(z) = λ_c + (z − z_c)(s_det β_c − (s_b + s_det z_c) det)/(β β_c)
-    with z_c the first rectangle's centre, and |β| ≥ ``g`` wherever a zero can lie. For
-    Z = x + jy, Re(Z λ_c) = x Re λ_c − y Im λ_c: a motion along the rectangle's long side
-    (Z λ_c nearly real for a tall thin rectangle) enlarges the short side little, where the
-    isotropic bound ρ/g enlarges both sides alike. The caller takes the smaller of the two.
+    and μ(z) = μ_c + s_a y_b (z − z_c)/(β β_c) with z_c the first rectangle's centre, and
+    |β| ≥ ``g`` wherever a zero can lie; μ enters by its components at z_c plus that
+    variation, or by |s_a| max|z|/g, whichever is smaller. For Z = c₂ + u a₂ + j v b₂
+    (u, v ∈ [−1, 1]), |Re(Z λ_c)| ≤ |Re(c₂ λ_c)| + a₂|Re λ_c| + b₂|Im λ_c| (likewise Im): a
+    motion along the rectangle's long side (Z λ_c nearly real for a tall thin rectangle)
+    enlarges the short side little, where the isotropic bound ρ/g enlarges both sides alike.
+    The caller takes the smaller of the two.
 
     Returns
     -------
@@ -906,10 +909,17 @@ def _directed_growth(
         d_lam = spread / (g * np.abs(beta_c))
         reach1 = np.abs(centre) + np.hypot(a1, b1)
         reach2 = np.abs(c2) + np.hypot(a2, b2)
-        x, y = np.abs(c2.real) + a2, np.abs(c2.imag) + b2
-        common = (np.abs(s_a) * reach1 + rest) / g + reach2 * d_lam
-        grow_a = x * np.abs(lam.real) + y * np.abs(lam.imag) + common
-        grow_b = x * np.abs(lam.imag) + y * np.abs(lam.real) + common
+        # Re(Z λ_c) over Z = c₂ + u a₂ + j v b₂ (u, v ∈ [−1, 1]) is largest at a vertex.
+        zl = c2 * lam
+        # μ(z) = μ_c + s_a y_b (z − z_c)/(β β_c): by components, or by its modulus.
+        mu_c = s_a * centre / beta_c
+        mu_e = np.abs(s_a * y_b) * np.hypot(a1, b1) / (g * np.abs(beta_c))
+        mu_mod = np.abs(s_a) * reach1 / g
+        mu_a = np.fmin(mu_mod, np.abs(mu_c.real) + mu_e)
+        mu_b = np.fmin(mu_mod, np.abs(mu_c.imag) + mu_e)
+        common = rest / g + reach2 * d_lam
+        grow_a = np.abs(zl.real) + a2 * np.abs(lam.real) + b2 * np.abs(lam.imag) + mu_a + common
+        grow_b = np.abs(zl.imag) + a2 * np.abs(lam.imag) + b2 * np.abs(lam.real) + mu_b + common
     bad = ~np.isfinite(grow_a) | ~np.isfinite(grow_b) | (g <= 0)
     return np.where(bad, np.inf, grow_a), np.where(bad, np.inf, grow_b)
 

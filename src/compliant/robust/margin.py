@@ -200,7 +200,7 @@ START_DECADES_BELOW = 1
 
 #: Density of the first intervals of the certified search (per decade, at most): bisection
 #: refines them where needed, and wide intervals far from the critical frequency cost less.
-SEED_DENSITY = 6.25
+SEED_DENSITY = 3.125
 
 
 def _seed_intervals(omega: NDArray) -> NDArray:

@@ -57,7 +57,8 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
     written = [out / "optimum.csv"]
     optimum.to_csv(written[0], index=False)
     first = str(optimum["configuration"].iloc[0])
-    axis = spec.axes[0]
+    # Table 2.1 of seed 000 compares the structures on the z axis: that axis when studied.
+    axis = "z" if "z" in spec.axes else spec.axes[0]
     search = spec.margin.search
     lines = [
         f"# Optimization study {spec.name!r}",

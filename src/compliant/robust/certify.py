@@ -886,14 +886,18 @@ def _directed_growth(
     At a zero, α + β Z = −Φ with α = 1 + y_a z, β = y_b + det z (z in the first rectangle, Z in
     the second) and Φ = t (s_a z + (s_b + s_det z) Z) + E, |E| ≤ ``rest``, t ∈ [−1, 1]; so the
     Möbius image N(z) = −α/β = Z + Φ/β with Φ/β = t (μ(z) + Z λ(z)) + E/β, μ = s_a z/β,
-    λ = (s_b + s_det z)/β. λ(z) = λ_c + (z − z_c)(s_det β_c − (s_b + s_det z_c) det)/(β β_c)
-    and μ(z) = μ_c + s_a y_b (z − z_c)/(β β_c) with z_c the first rectangle's centre, and
-    |β| ≥ ``g`` wherever a zero can lie; μ enters by its components at z_c plus that
-    variation, or by |s_a| max|z|/g, whichever is smaller. For Z = c₂ + u a₂ + j v b₂
-    (u, v ∈ [−1, 1]), |Re(Z λ_c)| ≤ |Re(c₂ λ_c)| + a₂|Re λ_c| + b₂|Im λ_c| (likewise Im): a
-    motion along the rectangle's long side (Z λ_c nearly real for a tall thin rectangle)
-    enlarges the short side little, where the isotropic bound ρ/g enlarges both sides alike.
-    The caller takes the smaller of the two.
+    λ = (s_b + s_det z)/β. With w = z − z_c, w₂ = Z − c₂ (z_c, c₂ the rectangles' centres),
+    β = β_c + det w and K = s_det β_c − (s_b + s_det z_c) det:
+
+        λ(z) − λ_c = w K/(β β_c),   μ(z) − μ_c = s_a y_b w/(β β_c),
+        μ(z) + Z λ(z) = M + w₂ λ_c + w L − w² det L/β + w₂ w K/(β β_c),
+
+    M = μ_c + c₂ λ_c and L = (c₂ K + s_a y_b)/β_c² (1/β = 1/β_c − det w/(β β_c) puts the part
+    linear in w over β_c²). The terms linear in w₂ and in w are bounded by components at the
+    rectangles' vertices (w = u a₁ + j v b₁, |Re(w L)| ≤ a₁|Re L| + b₁|Im L|, likewise Im and
+    w₂ λ_c), the others in modulus with |β| ≥ ``g`` wherever a zero can lie. A motion along a
+    rectangle's long side (tall thin rectangles) then enlarges the short side little, where
+    the isotropic bound ρ/g enlarges both sides alike; the caller takes the smaller of the two.
 
     Returns
     -------
@@ -905,21 +909,32 @@ def _directed_growth(
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         beta_c = y_b + y_det * centre
         lam = (s_b + s_det * centre) / beta_c
-        spread = np.hypot(a1, b1) * np.abs(s_det * beta_c - (s_b + s_det * centre) * y_det)
-        d_lam = spread / (g * np.abs(beta_c))
-        reach1 = np.abs(centre) + np.hypot(a1, b1)
-        reach2 = np.abs(c2) + np.hypot(a2, b2)
-        # Re(Z λ_c) over Z = c₂ + u a₂ + j v b₂ (u, v ∈ [−1, 1]) is largest at a vertex.
-        zl = c2 * lam
-        # μ(z) = μ_c + s_a y_b (z − z_c)/(β β_c): by components, or by its modulus.
-        mu_c = s_a * centre / beta_c
-        mu_e = np.abs(s_a * y_b) * np.hypot(a1, b1) / (g * np.abs(beta_c))
-        mu_mod = np.abs(s_a) * reach1 / g
-        mu_a = np.fmin(mu_mod, np.abs(mu_c.real) + mu_e)
-        mu_b = np.fmin(mu_mod, np.abs(mu_c.imag) + mu_e)
-        common = rest / g + reach2 * d_lam
-        grow_a = np.abs(zl.real) + a2 * np.abs(lam.real) + b2 * np.abs(lam.imag) + mu_a + common
-        grow_b = np.abs(zl.imag) + a2 * np.abs(lam.imag) + b2 * np.abs(lam.real) + mu_b + common
+        K = s_det * beta_c - (s_b + s_det * centre) * y_det
+        L = (c2 * K + s_a * y_b) / beta_c**2
+        # At the centres: M = μ_c + c₂ λ_c; Z λ_c and w L over the vertices.
+        M = s_a * centre / beta_c + c2 * lam
+        w1, w2 = np.hypot(a1, b1), np.hypot(a2, b2)
+        rest_terms = (
+            rest / g
+            + w2 * w1 * np.abs(K) / (g * np.abs(beta_c))
+            + w1 * w1 * np.abs(y_det * L) / g
+        )
+        grow_a = (
+            np.abs(M.real)
+            + a2 * np.abs(lam.real)
+            + b2 * np.abs(lam.imag)
+            + a1 * np.abs(L.real)
+            + b1 * np.abs(L.imag)
+            + rest_terms
+        )
+        grow_b = (
+            np.abs(M.imag)
+            + a2 * np.abs(lam.imag)
+            + b2 * np.abs(lam.real)
+            + a1 * np.abs(L.imag)
+            + b1 * np.abs(L.real)
+            + rest_terms
+        )
     bad = ~np.isfinite(grow_a) | ~np.isfinite(grow_b) | (g <= 0)
     return np.where(bad, np.inf, grow_a), np.where(bad, np.inf, grow_b)
 

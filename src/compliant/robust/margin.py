@@ -198,19 +198,21 @@ START_STEPS = 4
 START_DECADES_BELOW = 1
 
 
-#: Density of the first intervals of the certified search (per decade, at most): bisection
-#: refines them where needed, and wide intervals far from the critical frequency cost less.
-SEED_DENSITY = 3.125
+#: Density of the first intervals of the certified search (per decade, within a factor √2):
+#: bisection refines them where needed, and wide intervals far from the critical frequency
+#: cost less.
+SEED_DENSITY = 6.25
 
 
 def _seed_intervals(omega: NDArray) -> NDArray:
     """Ends of the first intervals: every stride-th frequency of the grid and its last, the
-    stride the largest power of two that keeps the grid's mean density at most
-    :data:`SEED_DENSITY` per decade. On a logarithmic grid the midpoints of the first levels of
-    bisection are then grid frequencies, where the grid search has already bounded κ."""
+    stride the power of two nearest (in ratio) to the grid's mean density over
+    :data:`SEED_DENSITY` (8 on the extended grid of 50 per decade). On a logarithmic grid the
+    midpoints of the first levels of bisection are then grid frequencies, where the grid
+    search has already bounded κ."""
     decades = np.log10(omega[-1] / omega[0]) if omega.size > 1 else 0.0
     ratio = (omega.size - 1) / decades / SEED_DENSITY if decades > 0 else 1.0
-    stride = 2 ** int(np.floor(np.log2(ratio))) if ratio >= 1 else 1
+    stride = 2 ** int(np.round(np.log2(ratio))) if ratio >= 1 else 1
     keep = np.arange(0, omega.size, stride)
     if keep[-1] != omega.size - 1:
         keep = np.append(keep, omega.size - 1)

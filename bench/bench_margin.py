@@ -7,8 +7,8 @@ stiff-environment boxes:
   default before the certified search, and the baseline of its speed target: "no slower than
   2x"), and with the grid search on the seed's 200 frequencies alone;
 - the stable/unstable classification of the grid (margin ≥ 1);
-in ROUNDS rounds of alternating order (medians and ranges reported, and the certified/refined
-ratio per round);
+in ROUNDS rounds of alternating order after one untimed warm-up round (medians and ranges
+reported, and the certified/refined ratio per round);
 - the μ path of :mod:`compliant.robust.mu` (slycot ``ab13md`` upper bound, verified lower
   bound, peak zoom) on the extended grid (450 frequencies in [1e-4, 1e5] rad/s), timed on a
   random sample of nominally stable grid points and extrapolated to the 2,500 points. The
@@ -38,7 +38,7 @@ from compliant.uncertainty import UncertainImpedance, lft_matrix
 
 N_SAMPLE = 20
 #: Rounds of the timed map searches (medians are reported).
-ROUNDS = 3
+ROUNDS = 5
 #: The timed searches: the default certified search; the grid search with refinement on the
 #: extended grid (the default before the certified search, the baseline of its speed target);
 #: the seed's grid search on the 200 frequencies alone.
@@ -83,7 +83,10 @@ def main(n_sample: int = N_SAMPLE, maps_only: bool = False) -> None:
                 out = robust_stability_margin(twoport, human, wall, omega=w, axis=AXIS, **options)
         return time.perf_counter() - t0, out
 
-    # Rounds in alternating order, so that neither search always pays the process's warm-up.
+    # One untimed round pays the process's warm-up (first allocations, first calls); the timed
+    # rounds alternate their order, so that neither search always runs first.
+    for name in ORDER:
+        run(name)
     times: dict[str, list[float]] = {name: [] for name in ORDER}
     for r in range(ROUNDS):
         for name in ORDER if r % 2 == 0 else ORDER[::-1]:

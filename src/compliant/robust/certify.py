@@ -651,34 +651,37 @@ class FactoredModalForm:
     ) -> IntervalBound:
         """Bounds of Y = Y₀ + n gᵀ and det Y = m₁₂ − g_o m₂₃ + g_e m₁₃ from Taylor terms.
 
-        ``Ht`` holds the terms of H and its minors, shape (k, 9) (H row-major, then m₁₂,
-        m₁₃, m₂₃), ``gt`` those of g, shape (k, 2); the products by :func:`_product_terms`.
+        ``Ht`` holds the terms of H and its minors, shape (9, k) (H row-major, then m₁₂,
+        m₁₃, m₂₃), ``gt`` those of g and ``eps_g`` their accuracies, shape (2, k); the products
+        by :func:`_product_terms`. The intervals run along the last axis, so that the outer
+        products n gᵀ broadcast over long contiguous rows.
         """
-        H = tuple(t[:, :6].reshape(-1, 2, 3) for t in Ht)
-        m = tuple(t[:, 6:] for t in Ht)
-        hh = h[:, None]
-        Y0 = tuple(t[:, :, :2] for t in H)
-        n = tuple(t[:, :, 2, None] for t in H)
-        g = tuple(t[:, None, :] for t in gt)
-        prod = _product_terms(n, g, self.accuracy, eps_g[:, None, :], hh[:, :, None])
-        centre, step, rest = _sum_terms(Y0, prod, self.accuracy, hh[:, :, None])
+        H = tuple(t[:6].reshape(2, 3, -1) for t in Ht)
+        m = tuple(t[6:] for t in Ht)
+        Y0 = tuple(t[:, :2] for t in H)
+        n = tuple(t[:, 2:] for t in H)
+        g = tuple(t[None] for t in gt)
+        prod = _product_terms(n, g, self.accuracy, eps_g[None], h)
+        centre, step, rest = _sum_terms(Y0, prod, self.accuracy, h)
         # det Y: m₁₂ plus v·g with v = (−m₂₃, m₁₃); the remainder bounds are moduli.
-        v = (*(np.stack([-t[:, 2], t[:, 1]], axis=-1) for t in m[:3]), m[3][:, [2, 1]])
-        m12 = tuple(t[:, 0] for t in m)
-        dprod = tuple(x.sum(axis=-1) for x in _product_terms(v, gt, self.minor_accuracy, eps_g, hh))
+        v = (*(np.stack([-t[2], t[1]]) for t in m[:3]), m[3][[2, 1]])
+        m12 = tuple(t[0] for t in m)
+        dprod = tuple(x.sum(axis=0) for x in _product_terms(v, gt, self.minor_accuracy, eps_g, h))
         own = _sum_terms(m12, dprod, self.minor_accuracy, h)
-        return _det_bound(centre, step, rest, own)
+        rows = lambda x: np.moveaxis(x, -1, 0)  # noqa: E731
+        return _det_bound(rows(centre), rows(step), rows(rest), own)
 
     def _regulator_terms(self, p: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
+        """Taylor terms of (g_o, g_e) over the intervals, shape (2, k) each."""
         terms = []
         for j in (0, 1):
             lam, R = self.regulator_poles[j][p], self.regulator_residues[j][p]
             f0, f1, f2, E = _modal_terms(lam, R, lo, hi)
             terms.append((f0 + self.regulator_feedthrough[j][p], f1, f2, E))
-        return tuple(np.stack([t[i] for t in terms], axis=-1) for i in range(4))
+        return tuple(np.stack([t[i] for t in terms]) for i in range(4))
 
     def _accuracy(self, p: NDArray) -> NDArray:
-        return np.stack([self.regulator_accuracy[j][p] for j in (0, 1)], axis=-1)
+        return np.stack([self.regulator_accuracy[j][p] for j in (0, 1)])
 
     def _shared_residues(self) -> NDArray:
         """H's residues and its minors', shape (N, 9)."""
@@ -690,16 +693,16 @@ class FactoredModalForm:
         As :meth:`ModalForm.interval`; H's terms are computed once per distinct interval.
         """
         ulo, uhi, inverse = _unique_intervals(lo, hi)
-        Ht = tuple(t[inverse] for t in _modal_terms(self.poles, self._shared_residues(), ulo, uhi))
+        terms = _modal_terms(self.poles, self._shared_residues(), ulo, uhi)
+        Ht = tuple(t.T[:, inverse] for t in terms)
         gt = self._regulator_terms(p, lo, hi)
         return self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi - lo))
 
     def grid_interval(self, lo: NDArray, hi: NDArray) -> IntervalBound:
         """As :meth:`interval` for the same intervals on every two-port (rows two-port-major)."""
         P, n = self.size, lo.size
-        Ht = tuple(
-            np.tile(t, (P, 1)) for t in _modal_terms(self.poles, self._shared_residues(), lo, hi)
-        )
+        terms = _modal_terms(self.poles, self._shared_residues(), lo, hi)
+        Ht = tuple(np.tile(t.T, (1, P)) for t in terms)
         p = np.repeat(np.arange(P), n)
         lo_k, hi_k = np.tile(lo, P), np.tile(hi, P)
         gt = self._regulator_terms(p, lo_k, hi_k)
@@ -834,11 +837,13 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
     reach_o = np.abs(ro[0]) + np.hypot(ro[1], ro[2])
     reach_e = np.abs(re[0]) + np.hypot(re[1], re[2])
     s, q = bound.step, bound.rest
-    zo = rectangle_corners(Rectangle(*ro))[0].T[:, :, None]
-    ze = rectangle_corners(Rectangle(*re))[0].T[:, None, :]
-    first = np.abs(s[:, 0, None, None] * zo + ze * (s[:, 1, None, None] + s[:, 2, None, None] * zo))
+    # The 16 vertex pairs along the leading axes, the intervals along the last.
+    zo = rectangle_corners(Rectangle(*ro))[0][:, None, :]
+    ze = rectangle_corners(Rectangle(*re))[0][None, :, :]
+    s_oo, s_ee, s_det = np.ascontiguousarray(s.T)
+    first = np.abs(s_oo * zo + ze * (s_ee + s_det * zo))
     rest = q[:, 0] * reach_o + q[:, 1] * reach_e + q[:, 2] * reach_o * reach_e
-    rho = first.max(axis=(1, 2)) + rest
+    rho = first.max(axis=(0, 1)) + rest
     out = np.zeros(y1.shape, dtype=bool)
     # The operator's rectangle enlarged first: on the KUKA map it excludes 17 % more
     # intervals than the environment's, and the second test runs only where the first fails.

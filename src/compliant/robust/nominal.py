@@ -196,8 +196,11 @@ class Multilinear:
 
 #: Taylor terms J of s^P f at s = 0 used explicitly by :meth:`ZeroEnd.band`.
 ZERO_END_TERMS = 24
-#: Bisection steps for the band of :meth:`ZeroEnd.band` (relative resolution 2^−40).
-BAND_BISECTIONS = 40
+#: Decades below the expansion's radius where :meth:`ZeroEnd.band` starts (below: ω_L = 0).
+BAND_DECADES = 12
+#: Bisection steps in log ω for the band of :meth:`ZeroEnd.band` (12 decades / 2¹⁶: ω_L to
+#: 0.05 %).
+BAND_BISECTIONS = 16
 #: Safety factor on the maxima of G_μ sampled on the circle (:attr:`ZeroEnd.bound`): the
 #: samples resolve G_μ to 2^{−M}, and its maximum between them to a few per cent.
 SAMPLING_SAFETY = 2.0
@@ -368,8 +371,10 @@ class ZeroEnd:
         for each ω and affine in ω², so while its values at the boxes' vertices keep one sign
         at ω = 0 and ω = ω_L, min over the box and over [0, ω_L] of |F_0 − ω² F_2| is the
         smallest of |F_0| and |F_0 − ω_L² F_2| at the vertices; no zero exists while that
-        exceeds the bound of |R| at ω_L. ω_L is the largest such frequency below r, found
-        by bisection.
+        exceeds the bound of |R| at ω_L. The test is monotone in ω_L (the affine form's
+        extremes over [0, ω_L] and the bound of |R| both grow with it), so ω_L, the largest
+        such frequency below r, is found by bisection in log ω from r·10^−BAND_DECADES (0
+        where even that fails).
 
         Parameters
         ----------
@@ -418,13 +423,14 @@ class ZeroEnd:
             least = np.minimum(np.abs(F0), np.abs(at_w)).min(axis=(-2, -1))
             return one_sign & (least > tail)
 
-        lo = np.zeros(np.shape(F0)[:-2])
-        hi = np.broadcast_to(r, lo.shape).astype(float)
+        hi = np.log(np.broadcast_to(r, np.shape(F0)[:-2]).astype(float))
+        lo = hi - BAND_DECADES * np.log(10.0)
+        cleared = holds(np.exp(lo))
         for _ in range(BAND_BISECTIONS):
             mid = 0.5 * (lo + hi)
-            ok = holds(mid)
+            ok = holds(np.exp(mid))
             lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-        return lo
+        return np.where(cleared, np.exp(lo), 0.0)
 
 
 # -- sources ---------------------------------------------------------------------------------

@@ -433,17 +433,21 @@ def _modal_terms(
 
     Returns
     -------
-    f0, f1, f2 : ndarray, complex, shape (n, m) or (n,)
+    f0, f1, f2 : ndarray, complex, shape (m, n) for shared poles (the intervals along the
+        last axis), else (n,)
     E : ndarray, same shape, real
     """
-    wc = 0.5 * (lo + hi)
-    inv = 1.0 / (1j * wc[:, None] - lam)
+    shared = lam.ndim == 1
+    # Shared poles: the modes along the first axis, the intervals along the last.
+    lam, lo, hi = (lam[:, None], lo, hi) if shared else (lam, lo[:, None], hi[:, None])
+    inv = 1.0 / (0.5j * (lo + hi) - lam)
     inv2 = inv * inv
-    gap = np.maximum(np.maximum(lo[:, None] - lam.imag, lam.imag - hi[:, None]), 0.0)
+    gap = np.maximum(np.maximum(lo - lam.imag, lam.imag - hi), 0.0)
     with np.errstate(divide="ignore"):
         bound = np.abs(inv) ** 3 / np.hypot(lam.real, gap)
-    if lam.ndim == 1:
-        return inv @ R, -1j * (inv2 @ R), -((inv2 * inv) @ R), bound @ np.abs(R)
+    if shared:
+        Rt = R.T
+        return Rt @ inv, -1j * (Rt @ inv2), -(Rt @ (inv2 * inv)), np.abs(Rt) @ bound
     return (
         (inv * R).sum(axis=-1),
         -1j * (inv2 * R).sum(axis=-1),
@@ -694,7 +698,7 @@ class FactoredModalForm:
         """
         ulo, uhi, inverse = _unique_intervals(lo, hi)
         terms = _modal_terms(self.poles, self._shared_residues(), ulo, uhi)
-        Ht = tuple(t.T[:, inverse] for t in terms)
+        Ht = tuple(t[:, inverse] for t in terms)
         gt = self._regulator_terms(p, lo, hi)
         return self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi - lo))
 
@@ -702,7 +706,7 @@ class FactoredModalForm:
         """As :meth:`interval` for the same intervals on every two-port (rows two-port-major)."""
         P, n = self.size, lo.size
         terms = _modal_terms(self.poles, self._shared_residues(), lo, hi)
-        Ht = tuple(np.tile(t.T, (1, P)) for t in terms)
+        Ht = tuple(np.tile(t, (1, P)) for t in terms)
         p = np.repeat(np.arange(P), n)
         lo_k, hi_k = np.tile(lo, P), np.tile(hi, P)
         gt = self._regulator_terms(p, lo_k, hi_k)

@@ -849,35 +849,40 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
     rest = q[:, 0] * reach_o + q[:, 1] * reach_e + q[:, 2] * reach_o * reach_e
     rho = first.max(axis=(0, 1)) + rest
     out = np.zeros(y1.shape, dtype=bool)
+    rows = np.arange(y1.size)
     # The operator's rectangle enlarged first: on the KUKA map it excludes 17 % more
-    # intervals than the environment's, and the second test runs only where the first fails.
+    # intervals than the environment's, and the second test runs only on the intervals the
+    # first leaves open.
     for swap in (True, False):
+        pick = (lambda x: x) if rows.size == y1.size else (lambda x: x[rows])  # noqa: E731
+        first, second = (tuple(pick(x) for x in r) for r in ((re, ro) if swap else (ro, re)))
+        ya, yb = (pick(y) for y in ((y2, y1) if swap else (y1, y2)))
+        det, rho_r, rest_r, s_r = pick(y3), pick(rho), pick(rest), pick(s)
         # Enlarge the second rectangle by ρ / min over the first of |y_second + det z|.
-        first, second = (re, ro) if swap else (ro, re)
-        ya, yb = (y2, y1) if swap else (y1, y2)
-        g = _min_modulus(yb, y3, first)
+        g = _min_modulus(yb, det, first)
         # Near the pole z* = −y_b/det of the Möbius map, |f| ≥ |1 + y_a z| − |β||Z| stays
         # large: where |β| < β₀ that alone exceeds ρ, so only |β| ≥ β₀ needs the enlargement.
         reach = np.abs(second[0]) + np.hypot(second[1], second[2])
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            pole_value = np.abs(1.0 + ya * (-yb / y3))
-            beta0 = 0.5 * (pole_value - rho) / (np.abs(ya) / np.abs(y3) + reach)
-            beta0 = np.where((y3 != 0) & np.isfinite(beta0) & (beta0 > 0), beta0, 0.0)
+            pole_value = np.abs(1.0 + ya * (-yb / det))
+            beta0 = 0.5 * (pole_value - rho_r) / (np.abs(ya) / np.abs(det) + reach)
+            beta0 = np.where((det != 0) & np.isfinite(beta0) & (beta0 > 0), beta0, 0.0)
             g = np.maximum(g, beta0)
-            grow = np.where(g > 0, rho / g, np.inf)
-        sa, sb = (s[:, 1], s[:, 0]) if swap else (s[:, 0], s[:, 1])
-        grow_a, grow_b = _directed_growth(sa, sb, s[:, 2], yb, y3, first, second, g, rest)
-        todo = np.flatnonzero(~out & np.isfinite(grow))
-        if not todo.size:
-            continue
+            grow = np.where(g > 0, rho_r / g, np.inf)
+        sa, sb = (s_r[:, 1], s_r[:, 0]) if swap else (s_r[:, 0], s_r[:, 1])
+        grow_a, grow_b = _directed_growth(sa, sb, s_r[:, 2], yb, det, first, second, g, rest_r)
+        todo = np.flatnonzero(np.isfinite(grow))
         wide = (
             second[0][todo],
             second[1][todo] + np.fmin(grow, grow_a)[todo],
             second[2][todo] + np.fmin(grow, grow_b)[todo],
         )
         own = Rectangle(*(x[todo] for x in first))
-        zero = zero_possible(ya[todo], yb[todo], y3[todo], own, Rectangle(*wide))
-        out[todo[~zero]] = True
+        zero = zero_possible(ya[todo], yb[todo], det[todo], own, Rectangle(*wide))
+        out[rows[todo[~zero]]] = True
+        rows = rows[~out[rows]]
+        if not rows.size:
+            break
     return out
 
 

@@ -854,10 +854,12 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
     # intervals than the environment's, and the second test runs only on the intervals the
     # first leaves open.
     for swap in (True, False):
-        pick = (lambda x: x) if rows.size == y1.size else (lambda x: x[rows])  # noqa: E731
-        first, second = (tuple(pick(x) for x in r) for r in ((re, ro) if swap else (ro, re)))
-        ya, yb = (pick(y) for y in ((y2, y1) if swap else (y1, y2)))
-        det, rho_r, rest_r, s_r = pick(y3), pick(rho), pick(rest), pick(s)
+        sel = None if rows.size == y1.size else rows
+        first, second = (
+            tuple(_subset(x, sel) for x in r) for r in ((re, ro) if swap else (ro, re))
+        )
+        ya, yb = (_subset(y, sel) for y in ((y2, y1) if swap else (y1, y2)))
+        det, rho_r, rest_r, s_r = (_subset(x, sel) for x in (y3, rho, rest, s))
         # Enlarge the second rectangle by ρ / min over the first of |y_second + det z|.
         g = _min_modulus(yb, det, first)
         # Near the pole z* = −y_b/det of the Möbius map, |f| ≥ |1 + y_a z| − |β||Z| stays
@@ -884,6 +886,11 @@ def excluded(bound: IntervalBound, ro: tuple[NDArray, ...], re: tuple[NDArray, .
         if not rows.size:
             break
     return out
+
+
+def _subset(x: NDArray, rows: NDArray | None) -> NDArray:
+    """``x`` at ``rows`` (all of it for None)."""
+    return x if rows is None else x[rows]
 
 
 def _directed_growth(
@@ -931,9 +938,7 @@ def _directed_growth(
         M = s_a * centre / beta_c + c2 * lam
         w1, w2 = np.hypot(a1, b1), np.hypot(a2, b2)
         rest_terms = (
-            rest / g
-            + w2 * w1 * np.abs(K) / (g * np.abs(beta_c))
-            + w1 * w1 * np.abs(y_det * L) / g
+            rest / g + w2 * w1 * np.abs(K) / (g * np.abs(beta_c)) + w1 * w1 * np.abs(y_det * L) / g
         )
         grow_a = (
             np.abs(M.real)

@@ -14,7 +14,7 @@ from compliant.robust import (
     zero_witness,
 )
 from compliant.robust.exact import Rectangle, zero_possible
-from compliant.robust.search import SCOUT_STEP, kappa_search
+from compliant.robust.search import SCOUT_STEP, kappa_brackets, kappa_search
 from compliant.twoport import OuterLoop, TwoPort
 from compliant.uncertainty import UncertainImpedance, lft_matrix
 
@@ -339,6 +339,33 @@ def test_prefilter_keeps_zeros_of_nearly_affine_maps():
     assert zero_in_rectangles(y1, y2, y3, ro, re).all()
     assert zero_possible(y1, y2, y3, ro, re).all()
     assert zero_possible(y2, y1, y3, re, ro).all()
+
+
+def test_brackets_just_below_the_running_minimum_approach_it_geometrically():
+    """A pair whose κ(ω) lies just below its two-port's running minimum (the start) gets its
+    first round of levels geometrically below the start. Its bracket still holds κ(ω) (it
+    meets the bracket of the plain bisection from [0, cap]), lies below the start, and is
+    within the tolerance, for a start from 10⁻⁶ to 20 % above κ."""
+    robot = kuka_lwr4()
+    grid = Admittance(
+        gain=np.logspace(-1.5, np.log10(0.3), 6)[:, None], time_constant=np.array([0.05, 0.1, 0.2])
+    )
+    tp = TwoPort.from_robot(robot, KUKA_LWR4_POSES["fig_2_13"], regulator_o=grid)
+    w = np.logspace(1, 3, 30)
+    Y = tp.axis_response(w, "z").reshape(-1, 2, 2)
+    omega = np.tile(w, 18)
+    cap, tol = min(HUMAN.mass_limit, WALL.mass_limit), 1e-7
+    n = omega.size
+    lo_f, hi_f = kappa_brackets(Y, omega, np.arange(n), n, HUMAN, WALL, cap, tol, False)
+    below = np.isfinite(hi_f) & (hi_f < cap / 1.25)
+    assert below.sum() >= 15
+    for above in (1e-6, 1e-3, 0.2):
+        start = np.where(below, hi_f * (1 + above), cap)
+        lo, hi = kappa_brackets(Y, omega, np.arange(n), n, HUMAN, WALL, cap, tol, True, start=start)
+        k = below
+        assert np.all(np.isfinite(hi[k]) & (hi[k] <= start[k]))
+        assert np.all((lo[k] <= hi_f[k] * (1 + 1e-12)) & (hi[k] >= lo_f[k] * (1 - 1e-12)))
+        assert np.all(hi[k] - lo[k] <= tol * hi[k] * (1 + 1e-9))
 
 
 def test_pruned_grid_search_keeps_every_minimum_and_valid_brackets():

@@ -77,6 +77,9 @@ def kappa_brackets(
     lo[~zero] = test[~zero]
     hi[~zero] = np.where(test[~zero] < cap, np.nan, np.inf)
     hi[zero] = test[zero]
+    # A pair with a zero just below its two-port's running minimum usually has κ close to it:
+    # its first round of levels approaches hi geometrically (gaps from ½ down to tol of hi).
+    near_top = zero & (test < cap) & prune & np.isfinite(best[pt])
     active = np.flatnonzero(zero)
     while active.size:
         if prune:
@@ -94,6 +97,11 @@ def kappa_brackets(
         frac = np.arange(1, m + 1) / (m + 1)
         lo_a, hi_a = lo[active], hi[active]
         levels = lo_a[:, None] + (hi_a - lo_a)[:, None] * frac
+        top = near_top[active]
+        if top.any() and m > 1:
+            gaps = 0.5 * (2.0 * tol) ** (np.arange(m) / (m - 1))
+            levels[top] = hi_a[top, None] - (hi_a - lo_a)[top, None] * gaps
+            near_top[active] = False
         rep = np.repeat(active, m)
         z = zero_exists(
             Y[rep], tuple(r[rep] for r in ro), tuple(r[rep] for r in re), levels.ravel()

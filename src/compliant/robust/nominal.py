@@ -371,10 +371,10 @@ class ZeroEnd:
         for each ω and affine in ω², so while its values at the boxes' vertices keep one sign
         at ω = 0 and ω = ω_L, min over the box and over [0, ω_L] of |F_0 − ω² F_2| is the
         smallest of |F_0| and |F_0 − ω_L² F_2| at the vertices; no zero exists while that
-        exceeds the bound of |R| at ω_L. The test is monotone in ω_L (the affine form's
-        extremes over [0, ω_L] and the bound of |R| both grow with it), so ω_L, the largest
-        such frequency below r, is found by bisection in log ω from r·10^−BAND_DECADES (0
-        where even that fails).
+        exceeds the bound of |R| at ω_L. The test is monotone in ω_L (the range of
+        F_0 − ω² F_2 over [0, ω_L] only widens and the bound of |R| only grows with it), so
+        ω_L, the largest such frequency below r, is found by bisection in log ω from
+        r·10^−BAND_DECADES (0 where even that fails).
 
         Parameters
         ----------

@@ -341,11 +341,16 @@ def test_prefilter_keeps_zeros_of_nearly_affine_maps():
     assert zero_possible(y2, y1, y3, re, ro).all()
 
 
-def test_brackets_just_below_the_running_minimum_approach_it_geometrically():
+def test_brackets_just_below_the_running_minimum_approach_it_geometrically(monkeypatch):
     """A pair whose κ(ω) lies just below its two-port's running minimum (the start) gets its
     first round of levels geometrically below the start. Its bracket still holds κ(ω) (it
     meets the bracket of the plain bisection from [0, cap]), lies below the start, and is
-    within the tolerance, for a start from 10⁻⁶ to 20 % above κ."""
+    within the tolerance, for a start from 10⁻⁶ to 20 % above κ. With the start 10⁻⁶ above,
+    levels spread evenly over [0, start] would need six rounds of 15 tests to reach the
+    tolerance 10⁻⁷ (16⁶ > 10⁷); the geometric round leaves a bracket about 2·10⁻⁶ wide, which
+    two more rounds close: at most 1 + 3·15 exact tests per pair."""
+    from compliant.robust import search
+
     robot = kuka_lwr4()
     grid = Admittance(
         gain=np.logspace(-1.5, np.log10(0.3), 6)[:, None], time_constant=np.array([0.05, 0.1, 0.2])
@@ -355,17 +360,30 @@ def test_brackets_just_below_the_running_minimum_approach_it_geometrically():
     Y = tp.axis_response(w, "z").reshape(-1, 2, 2)
     omega = np.tile(w, 18)
     cap, tol = min(HUMAN.mass_limit, WALL.mass_limit), 1e-7
-    n = omega.size
-    lo_f, hi_f = kappa_brackets(Y, omega, np.arange(n), n, HUMAN, WALL, cap, tol, False)
+    lo_f, hi_f = kappa_brackets(
+        Y, omega, np.arange(omega.size), omega.size, HUMAN, WALL, cap, tol, False
+    )
     below = np.isfinite(hi_f) & (hi_f < cap / 1.25)
-    assert below.sum() >= 15
+    n = int(below.sum())
+    assert n >= 15
+    Y, omega, lo_f, hi_f = Y[below], omega[below], lo_f[below], hi_f[below]
+    tests = []
+    counted = search.zero_exists
+
+    def counting(Yq, ro, re, kappa):
+        tests.append(np.size(kappa))
+        return counted(Yq, ro, re, kappa)
+
+    monkeypatch.setattr(search, "zero_exists", counting)
     for above in (1e-6, 1e-3, 0.2):
-        start = np.where(below, hi_f * (1 + above), cap)
+        tests.clear()
+        start = hi_f * (1 + above)
         lo, hi = kappa_brackets(Y, omega, np.arange(n), n, HUMAN, WALL, cap, tol, True, start=start)
-        k = below
-        assert np.all(np.isfinite(hi[k]) & (hi[k] <= start[k]))
-        assert np.all((lo[k] <= hi_f[k] * (1 + 1e-12)) & (hi[k] >= lo_f[k] * (1 - 1e-12)))
-        assert np.all(hi[k] - lo[k] <= tol * hi[k] * (1 + 1e-9))
+        assert np.all(np.isfinite(hi) & (hi <= start))
+        assert np.all((lo <= hi_f * (1 + 1e-12)) & (hi >= lo_f * (1 - 1e-12)))
+        assert np.all(hi - lo <= tol * hi * (1 + 1e-9))
+        if above == 1e-6:
+            assert sum(tests) <= (1 + 3 * 15) * n
 
 
 def test_pruned_grid_search_keeps_every_minimum_and_valid_brackets():

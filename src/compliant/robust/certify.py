@@ -893,6 +893,12 @@ def _subset(x: NDArray, rows: NDArray | None) -> NDArray:
     return x if rows is None else x[rows]
 
 
+def _vertex_components(a: NDArray, b: NDArray, x: NDArray) -> tuple[NDArray, NDArray]:
+    """Largest |Re| and |Im| of (u a + j v b) x over u, v ∈ [−1, 1] (at a vertex)."""
+    re, im = np.abs(x.real), np.abs(x.imag)
+    return a * re + b * im, a * im + b * re
+
+
 def _directed_growth(
     s_a: NDArray,
     s_b: NDArray,
@@ -940,22 +946,11 @@ def _directed_growth(
         rest_terms = (
             rest / g + w2 * w1 * np.abs(K) / (g * np.abs(beta_c)) + w1 * w1 * np.abs(y_det * L) / g
         )
-        grow_a = (
-            np.abs(M.real)
-            + a2 * np.abs(lam.real)
-            + b2 * np.abs(lam.imag)
-            + a1 * np.abs(L.real)
-            + b1 * np.abs(L.imag)
-            + rest_terms
-        )
-        grow_b = (
-            np.abs(M.imag)
-            + a2 * np.abs(lam.imag)
-            + b2 * np.abs(lam.real)
-            + a1 * np.abs(L.imag)
-            + b1 * np.abs(L.real)
-            + rest_terms
-        )
+        # w₂ λ_c and w L at the vertices of the second and the first rectangle.
+        vert_a, vert_b = _vertex_components(a2, b2, lam)
+        lin_a, lin_b = _vertex_components(a1, b1, L)
+        grow_a = np.abs(M.real) + vert_a + lin_a + rest_terms
+        grow_b = np.abs(M.imag) + vert_b + lin_b + rest_terms
     bad = ~np.isfinite(grow_a) | ~np.isfinite(grow_b) | (g <= 0)
     return np.where(bad, np.inf, grow_a), np.where(bad, np.inf, grow_b)
 

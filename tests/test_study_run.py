@@ -1,33 +1,24 @@
-"""Running a small study: results, resume after SIGKILL, refusal of another study's store, Dask.
-
-The study: the Fig. 2.13 and stiff poses, the z axis, the admittance on a 6 × 6 grid, one
-refinement level, 60 frequencies, chunks of 6 sets (24 units, a few seconds on two cores).
+"""Running a small study (``tests/tiny_study.py``): results, reuse of a store, refusal of another
+study's store, the command line, Table 2.1 and the gain schedule. Executors, kill and resume
+and damaged units: ``test_study_integrity.py``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import io
-import os
 import re
 import shutil
-import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-import xarray as xr
 
 from compliant.cli import main
 from compliant.controllers import Admittance
 from compliant.errors import ScheduleError, StudyIncompleteError, StudyStoreError
 from compliant.robust import robust_stability_margin
 from compliant.study import (
-    DaskExecutor,
     GainSchedule,
     LocalExecutor,
     ResultsStore,
@@ -42,69 +33,7 @@ from compliant.study import (
 )
 from compliant.twoport import TwoPort
 from compliant.twoport.indices import global_cost
-
-TINY = """\
-# A tiny study for the tests.
-[study]
-name = "tiny"
-axes = ["z"]
-
-[robot]
-model = "kuka_lwr4"
-
-[configurations]
-poses = ["fig_2_13", "stiff"]
-
-[[structures]]
-type = "admittance"
-gain = {min = 1e-3, max = 0.3, points = 6}
-time_constant = {min = 0.005, max = 0.2, points = 6}
-
-[[structures]]
-type = "lead_lag"
-gain = {min = 1e-3, max = 0.03, points = 2}
-zero = {min = 1, max = 10, points = 2}
-pole = {min = 1, max = 10, points = 2}
-
-[refinement]
-levels = 1
-zoom = 4.0
-
-[cost]
-normalization = "across"
-frequency = {min = 1e-2, max = 1e2, points = 60}
-
-[execution]
-chunk_size = 6
-"""
-#: Per configuration and level: 6 admittance units and 2 lead/lag units.
-N_UNITS = 2 * 2 * (6 + 2)
-
-
-@pytest.fixture(scope="module")
-def spec_path(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("spec") / "tiny.toml"
-    path.write_text(TINY, encoding="utf-8")
-    return path
-
-
-@pytest.fixture(scope="module")
-def reference(spec_path, tmp_path_factory):
-    """An uninterrupted run on this machine's default executor."""
-    out = tmp_path_factory.mktemp("reference") / "store"
-    stream = io.StringIO()
-    run = run_study(StudySpec.from_toml(spec_path), out, progress=stream)
-    return run, stream.getvalue()
-
-
-def assert_same_results(a: StudyResults, b: StudyResults) -> None:
-    assert a.datasets.keys() == b.datasets.keys()
-    for name in a.datasets:
-        assert len(a.datasets[name]) == len(b.datasets[name])
-        for da, db in zip(a.datasets[name], b.datasets[name], strict=True):
-            xr.testing.assert_identical(da, db)
-    pd.testing.assert_frame_equal(a.optimum, b.optimum)
-
+from tests.tiny_study import N_UNITS, TINY, assert_same_results
 
 # -- the results ----------------------------------------------------------------------------
 
@@ -277,47 +206,6 @@ def test_lost_units_are_recomputed_identically(reference, spec_path, tmp_path):
     assert_same_results(again.results, run.results)
 
 
-def test_a_killed_run_resumes_and_ends_with_identical_results(reference, spec_path, tmp_path):
-    run, _ = reference
-    out = tmp_path / "killed"
-    command = [
-        sys.executable,
-        "-m",
-        "compliant.cli",
-        "study",
-        "run",
-        str(spec_path),
-        "--out",
-        str(out),
-    ]
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    log = open(tmp_path / "first.log", "wb")
-    first = subprocess.Popen(
-        command, env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=log
-    )
-    deadline = time.monotonic() + 60
-    try:
-        while time.monotonic() < deadline and first.poll() is None:
-            if len(list((out / "units").glob("*.npz"))) >= 2:
-                break
-            time.sleep(0.02)
-        assert first.poll() is None, "the run ended before it could be killed"
-        os.killpg(first.pid, signal.SIGKILL)  # the run and its worker processes
-    finally:
-        first.wait(timeout=30)
-        log.close()
-    finished = len(list((out / "units").glob("*.npz")))
-    assert 2 <= finished < N_UNITS
-    assert not (out / "results" / "optimum.csv").exists()
-    second = subprocess.run(command, env=env, capture_output=True, text=True, timeout=120)
-    assert second.returncode == 0, second.stderr
-    reused = sum(int(n) for n in re.findall(r"units, (\d+) reused from the store", second.stderr))
-    assert reused >= finished
-    assert re.search(rf"done: {N_UNITS} units, {reused} reused", second.stderr)
-    assert not list((out / "units").glob(".*.tmp"))
-    assert_same_results(StudyResults.load(out), run.results)
-
-
 # -- refusals -------------------------------------------------------------------------------
 
 
@@ -349,20 +237,6 @@ def test_results_of_an_unfinished_run_are_refused(reference, tmp_path):
     shutil.rmtree(store / "results")
     with pytest.raises(StudyIncompleteError, match=f"{N_UNITS} finished units but no results"):
         StudyResults.load(store)
-
-
-# -- Dask -----------------------------------------------------------------------------------
-
-
-def test_a_dask_local_cluster_gives_identical_results(reference, spec_path, tmp_path):
-    run, _ = reference
-    executor = DaskExecutor(workers=2)
-    dask_run = run_study(
-        StudySpec.from_toml(spec_path), tmp_path / "dask", executor=executor, progress=None
-    )
-    assert dask_run.executor == "Dask LocalCluster, 2 workers"
-    assert dask_run.computed == N_UNITS
-    assert_same_results(dask_run.results, run.results)
 
 
 # -- command line ---------------------------------------------------------------------------

@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = [
     "CompliantError",
     "ConfigurationError",
+    "CorruptUnitError",
     "DefectiveImpedanceError",
     "DependentEigenvectorsError",
     "EigenvalueAssignmentError",
@@ -228,6 +229,25 @@ class StudySpecError(CompliantError):
 class StudyStoreError(CompliantError):
     """A results directory cannot hold a study's results: it was written by a different
     specification, is not a study store, or another run is using it."""
+
+
+class CorruptUnitError(StudyStoreError):
+    """A finished unit's file in a results store cannot be used: it is empty, truncated, not an
+    archive, lacks its checksum, or its content differs from what was written (a checksum
+    mismatch, or other parameter sets than the study plans).
+
+    Attributes
+    ----------
+    key : str
+        The unit's key.
+    reason : str
+        What is wrong, in a few words.
+    """
+
+    def __init__(self, key: str, reason: str) -> None:
+        super().__init__(f"unit {key}: {reason}")
+        self.key = key
+        self.reason = reason
 
 
 class StudyIncompleteError(StudyStoreError):

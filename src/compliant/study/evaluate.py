@@ -13,6 +13,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant._threads import single_threaded
 from compliant.errors import GridLimitedWarning, UnstableNominalLoopError
 from compliant.robots import ElasticJointRobot
 from compliant.robust import robust_stability_margin
@@ -66,6 +67,9 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     unit : Unit
         The unit.
 
+    The unit runs with one BLAS and OpenMP thread (``compliant._threads``), so its
+    results are the same bits on every executor and machine load.
+
     Returns
     -------
     dict of str to ndarray, each of shape (unit.size,)
@@ -76,6 +80,12 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
         where a nominally unstable response overflows, NaN where Y_eo has no set point:
         :func:`~compliant.twoport.performance_costs` with the study's ``itae_reference``).
     """
+    with single_threaded():
+        return _evaluate(spec, q, unit)
+
+
+def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
+    """:func:`evaluate_unit` with the thread count already fixed."""
     structure = spec.structure(unit.structure)
     n = unit.size
     twoport = TwoPort.from_robot(

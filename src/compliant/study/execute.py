@@ -4,14 +4,17 @@
 does not hold yet on an executor, writes each finished unit to the store at once, and finally
 assembles the results. The executors differ only in where :func:`~compliant.study.evaluate_unit`
 runs; every unit is a deterministic function of the specification and its configuration, so
-every executor gives identical results, and a run that was killed and started again ends with
-the same results as one that was not.
+every executor gives identical results (units and assembly run with one BLAS thread), and a run
+that was killed and started again ends with the same results as one that was not. The worker
+processes of :class:`LocalExecutor` end as soon as the process that started them is gone, so a
+run killed with SIGKILL leaves nothing behind that holds its store.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -23,7 +26,8 @@ from typing import Any, Protocol, TextIO
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.errors import ParameterError
+from compliant._threads import single_threaded
+from compliant.errors import CorruptUnitError, ParameterError
 from compliant.study.evaluate import evaluate_unit
 from compliant.study.progress import Progress, format_duration
 from compliant.study.results import StudyResults, assemble
@@ -67,8 +71,32 @@ def _workers(workers: object) -> int:
     return workers
 
 
+#: How often (s) a worker process checks that the process that started it is alive.
+PARENT_POLL_SECONDS = 0.1
+
+
+def _exit_with_parent() -> None:
+    """In a worker process: end the process at once when its parent is gone.
+
+    A process whose parent dies is given another parent (``init`` or a subreaper), so a change
+    of ``os.getppid()`` means the run that started the worker was killed; nothing of the
+    worker's is needed then (the run writes every unit itself).
+    """
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="compliant-exit-with-parent", daemon=True).start()
+
+
 class LocalExecutor:
     """All cores of this machine, one process each, with no set-up.
+
+    The worker processes end within :data:`PARENT_POLL_SECONDS` of the death of the process
+    that started them, however it died (a SIGKILL included).
 
     Parameters
     ----------
@@ -83,7 +111,9 @@ class LocalExecutor:
 
     def __enter__(self) -> LocalExecutor:
         if self.workers > 1:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.workers, initializer=_exit_with_parent
+            )
         return self
 
     def __exit__(self, kind: object, value: object, traceback: object) -> None:
@@ -246,14 +276,32 @@ class StudyRun:
 
 
 def _gather(
-    store: ResultsStore, units: list[Unit]
+    units: list[Unit], stored: dict[str, dict[str, NDArray]]
 ) -> tuple[dict[str, NDArray], dict[str, NDArray], list[float]]:
-    """Concatenate the stored results (and parameters) of a grid's units in chunk order."""
-    parts = [store.load(u) for u in units]
+    """Concatenate the results (and parameters) of a grid's units in chunk order."""
+    parts = [dict(stored[u.key]) for u in units]
     seconds = [float(p.pop("seconds")) for p in parts]
     block = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     params = {k: np.concatenate([u.parameters[k] for u in units]) for k in units[0].parameters}
     return params, block, seconds
+
+
+def _reusable(
+    store: ResultsStore, units: list[Unit], report: Progress
+) -> dict[str, dict[str, NDArray]]:
+    """The stored results of the units the store holds intact; a unit whose file is damaged
+    or altered is reported in one line, moved aside and left to be computed again."""
+    finished = store.finished()
+    stored: dict[str, dict[str, NDArray]] = {}
+    for u in units:
+        if u.key not in finished:
+            continue
+        try:
+            stored[u.key] = store.load(u)
+        except CorruptUnitError as err:
+            aside = store.discard(u)
+            report.message(f"{err}; moved to {aside.name}, computing it again")
+    return stored
 
 
 def run_study(
@@ -267,7 +315,9 @@ def run_study(
 
     Level by level (app. 2.9.2): the units of the level are planned (level 0 from the grids;
     level k from the stored results of the levels before), those not yet in the store are
-    evaluated on ``executor`` and each is written to the store as soon as it finishes. Then
+    evaluated on ``executor`` and each is written to the store as soon as it finishes. A
+    stored unit whose file is damaged or does not match its checksum is reported on
+    ``progress`` in one line (its key, what is wrong), moved aside and computed again. Then
     the results are assembled and written to ``out/results`` (:meth:`StudyResults.save`).
 
     Parameters
@@ -326,24 +376,26 @@ def run_study(
                     for key, values in grids.items()
                 }
                 units = [u for us in planned.values() for u in us]
-                finished = store.finished()
-                todo = [u for u in units if u.key not in finished]
+                stored = _reusable(store, units, report)
+                todo = [u for u in units if u.key not in stored]
                 n_units += len(units)
                 n_reused += len(units) - len(todo)
                 report.start(f"level {level}", len(units), len(units) - len(todo))
                 tasks = [(spec, configurations[u.configuration][1], u) for u in todo]
                 for i, (result, elapsed) in executor.map_unordered(timed_evaluate, tasks):
-                    store.save(todo[i], {**result, "seconds": np.array(elapsed)})
+                    stored[todo[i].key] = {**result, "seconds": np.array(elapsed)}
+                    store.save(todo[i], stored[todo[i].key])
                     report.advance()
                 report.finish()
                 for (s, c, a), us in planned.items():
-                    params, block, unit_seconds = _gather(store, us)
+                    params, block, unit_seconds = _gather(us, stored)
                     blocks[(level, s, c, a)] = (params, block)
                     seconds += unit_seconds
                     sizes += [u.size for u in us]
                 stages[f"level {level}"] = time.perf_counter() - t_level
         t_assembly = time.perf_counter()
-        results = assemble(spec, configurations, levels, blocks)
+        with single_threaded():
+            results = assemble(spec, configurations, levels, blocks)
         results.save(store.root / "results")
         stages["assembly"] = time.perf_counter() - t_assembly
     report.message(

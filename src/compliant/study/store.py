@@ -4,19 +4,26 @@ Layout of the directory::
 
     manifest.json      format, the spec's digest and TOML, the resolved configurations
     spec.toml          the study file as given
-    units/<key>.npz    one file per finished unit (its parameter sets and results)
+    units/<key>.npz    one file per finished unit (its parameter sets, results and checksum)
     results/           the assembled results (written when every unit has finished)
 
 Every file is written to a temporary name in its folder and renamed into place
 (:func:`os.replace`), so a run killed at any instant leaves only whole files; a temporary file
 of a killed run is removed when the store is opened again. The manifest binds the store to one
 specification: opening it with another raises :class:`~compliant.errors.StudyStoreError`.
+
+Each unit file carries the SHA-256 of its key and of every array it holds (name, dtype, shape
+and bytes), computed when it is written. :meth:`ResultsStore.load` recomputes it, so a file
+that was truncated, emptied, overwritten or edited after it was written is refused with
+:class:`~compliant.errors.CorruptUnitError` (and :func:`~compliant.study.run_study` computes
+the unit again) instead of being used.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import io
 import json
 import os
@@ -29,16 +36,59 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.errors import StudySpecError, StudyStoreError
+from compliant.errors import CorruptUnitError, StudySpecError, StudyStoreError
 from compliant.study.spec import StudySpec
 from compliant.study.units import Unit
 
 __all__ = ["STORE_FORMAT", "ResultsStore"]
 
-#: Version of the directory layout.
-STORE_FORMAT = 1
+#: Version of the directory layout (2: unit files carry a checksum).
+STORE_FORMAT = 2
 _MANIFEST = "manifest.json"
 _PARAMETER = "parameter:"
+_CHECKSUM = "checksum:sha256"
+#: File descriptors of the locks this process holds (see :func:`_drop_inherited_locks`).
+_HELD_LOCKS: set[int] = set()
+
+
+def _drop_inherited_locks() -> None:
+    """In a child forked while a lock is held: let go of the child's reference to it.
+
+    An ``flock`` belongs to the open file, which a forked child shares; a worker process that
+    outlived its run would keep the store locked. The descriptor is pointed at ``/dev/null``
+    (not closed, so its number cannot be reused while the parent's file object still names it).
+    """
+    if not _HELD_LOCKS:
+        return
+    null = os.open(os.devnull, os.O_RDONLY)
+    try:
+        for fd in _HELD_LOCKS:
+            os.dup2(null, fd)
+    finally:
+        os.close(null)
+    _HELD_LOCKS.clear()
+
+
+os.register_at_fork(after_in_child=_drop_inherited_locks)
+
+
+def unit_checksum(key: str, arrays: dict[str, NDArray]) -> str:
+    """SHA-256 (hex) of a unit's key and arrays: each array's name, dtype, shape and bytes, in
+    sorted name order.
+
+    Parameters
+    ----------
+    key : str
+        The unit's key.
+    arrays : dict of str to ndarray
+        Its parameters and results, as stored.
+    """
+    h = hashlib.sha256(key.encode("utf-8"))
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"\0{name}\0{a.dtype.str}\0{a.shape}\0".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def _package_version() -> str:
@@ -130,7 +180,14 @@ class ResultsStore:
                 )
             store._remove_temporary()
             return store
-        leftovers = [p.name for p in path.iterdir() if not p.name.startswith(".")]
+        # A run killed while creating the store leaves spec.toml and an empty units/.
+        leftovers = [
+            p.name
+            for p in path.iterdir()
+            if not p.name.startswith(".")
+            and not (p.name == "spec.toml" and p.is_file())
+            and not (p.name == "units" and p.is_dir() and not any(p.iterdir()))
+        ]
         if leftovers:
             raise StudyStoreError(
                 f"{path} is not a study results store (no {_MANIFEST}) and is not empty "
@@ -184,7 +241,8 @@ class ResultsStore:
     @contextlib.contextmanager
     def lock(root: str | Path) -> Iterator[None]:
         """Hold the directory ``root`` for one run; the operating system releases it if the run
-        dies (an advisory ``flock`` on ``root/.lock``). ``root`` is created if missing.
+        dies (an advisory ``flock`` on ``root/.lock``). ``root`` is created if missing. Child
+        processes forked while it is held do not hold it (:func:`_drop_inherited_locks`).
 
         Parameters
         ----------
@@ -207,9 +265,11 @@ class ResultsStore:
                 raise StudyStoreError(
                     f"another run is using {path}; wait for it or use another directory"
                 ) from None
+            _HELD_LOCKS.add(f.fileno())
             try:
                 yield
             finally:
+                _HELD_LOCKS.discard(f.fileno())
                 fcntl.flock(f.fileno(), fcntl.LOCK_UN)
 
     def _remove_temporary(self) -> None:
@@ -246,8 +306,12 @@ class ResultsStore:
         """Keys of the finished units."""
         return {p.stem for p in (self.root / "units").glob("*.npz")}
 
+    def unit_path(self, unit: Unit) -> Path:
+        """The file of a unit."""
+        return self.root / "units" / f"{unit.key}.npz"
+
     def save(self, unit: Unit, results: dict[str, NDArray]) -> None:
-        """Write a finished unit (its parameter sets and results), atomically.
+        """Write a finished unit (its parameter sets, results and checksum), atomically.
 
         Parameters
         ----------
@@ -257,10 +321,11 @@ class ResultsStore:
             From :func:`~compliant.study.evaluate_unit`.
         """
         arrays = {**results, **{_PARAMETER + k: v for k, v in unit.parameters.items()}}
-        atomic_write(self.root / "units" / f"{unit.key}.npz", lambda f: np.savez(f, **arrays))
+        arrays[_CHECKSUM] = np.array(unit_checksum(unit.key, arrays))
+        atomic_write(self.unit_path(unit), lambda f: np.savez(f, **arrays))
 
     def load(self, unit: Unit) -> dict[str, NDArray]:
-        """The results of a finished unit.
+        """The results of a finished unit, after checking its file.
 
         Parameters
         ----------
@@ -269,21 +334,54 @@ class ResultsStore:
 
         Raises
         ------
-        StudyStoreError
-            If the stored unit holds other parameter sets than planned (the store was
-            altered), or it cannot be read.
+        CorruptUnitError
+            If the file is empty, is not a readable ``.npz`` archive (truncated, bytes changed
+            or replaced), has no checksum, its checksum does not match its content, or it
+            holds other parameter sets than planned.
         """
-        path = self.root / "units" / f"{unit.key}.npz"
-        try:
-            with np.load(path) as data:
-                arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as err:
-            raise StudyStoreError(f"unit file {path} cannot be read: {err}") from None
+        path = self.unit_path(unit)
+        arrays = _read_unit(path, unit.key)
+        stored = arrays.pop(_CHECKSUM, None)
+        if stored is None or stored.shape != () or stored.dtype.kind != "U":
+            raise CorruptUnitError(unit.key, f"{path.name} has no checksum")
+        if str(stored) != unit_checksum(unit.key, arrays):
+            raise CorruptUnitError(
+                unit.key, f"{path.name} does not match its checksum (its content was altered)"
+            )
         for k, v in unit.parameters.items():
-            stored = arrays.pop(_PARAMETER + k, None)
-            if stored is None or not np.array_equal(stored, v):
-                raise StudyStoreError(
-                    f"unit file {path} holds other {k} values than the study plans: the store "
-                    "was altered; remove the file to recompute it"
+            planned = arrays.pop(_PARAMETER + k, None)
+            if planned is None or not np.array_equal(planned, v):
+                raise CorruptUnitError(
+                    unit.key, f"{path.name} holds other {k} values than the study plans"
                 )
         return arrays
+
+    def discard(self, unit: Unit) -> Path:
+        """Move a unit's unusable file aside (``<key>.npz.corrupt``) so that it is computed
+        again; returns the new path."""
+        path = self.unit_path(unit)
+        aside = path.with_name(path.name + ".corrupt")
+        os.replace(path, aside)
+        return aside
+
+
+def _read_unit(path: Path, key: str) -> dict[str, NDArray]:
+    """Every array of a unit file, or :class:`CorruptUnitError` saying why it does not read."""
+    try:
+        size = path.stat().st_size
+    except OSError as err:
+        raise CorruptUnitError(key, f"{path.name} cannot be opened: {err.strerror}") from None
+    if size == 0:
+        raise CorruptUnitError(key, f"{path.name} is empty (0 bytes)")
+    with open(path, "rb") as f:
+        magic = f.read(4)
+    if magic != b"PK\x03\x04":
+        raise CorruptUnitError(key, f"{path.name} is not an .npz archive ({size} bytes)")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except Exception as err:  # a damaged archive fails in zipfile, zlib or numpy's header
+        detail = str(err) or type(err).__name__
+        raise CorruptUnitError(
+            key, f"{path.name} is damaged ({size} bytes; {type(err).__name__}: {detail})"
+        ) from None

@@ -6,7 +6,12 @@ import pytest
 from compliant.controllers import Admittance
 from compliant.errors import ShapeError
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
-from compliant.robust import robust_stability_margin
+from compliant.robust import (
+    Verdict,
+    complementary_stability,
+    margin_verdict,
+    robust_stability_margin,
+)
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance
 
@@ -111,6 +116,90 @@ def test_a_grid_limited_summary_does_not_claim_robust_stability():
             search="grid",
         )  # fmt: skip
     assert res.grid_limited and res.lower >= 1
+    assert res.verdict == Verdict.STABLE_ON_BAND_ONLY and not res.complementary_stable
     text = res.summary()
-    assert text.startswith("The loop is robustly stable on the frequencies analysed only")
-    assert "Grid-limited" in text
+    assert text.startswith(
+        "No verdict on robust stability: stable for the modelled uncertainty on the 450 "
+        "frequencies analysed in [0.0001, 1e+05] rad/s only"
+    )
+    assert "Grid-limited" in text and "On the analysed band only, it tolerates" in text
+
+
+#: Admittance gain 0.05, time constant 0.005 s at Fig. 2.13, z axis: margin 0.435 over (0, ∞)
+#: (a destabilizing pair inside the unscaled boxes); the grids below start above its critical
+#: frequency, or miss it.
+_UNSTABLE = dict(gain=0.05, time_constant=0.005)
+
+
+@pytest.fixture(scope="module")
+def unstable_case():
+    tp = TwoPort.from_robot(
+        kuka_lwr4(), KUKA_LWR4_POSES["fig_2_13"], regulator_o=Admittance(**_UNSTABLE)
+    )
+    return tp, UncertainImpedance.human(), UncertainImpedance.stiff_environment()
+
+
+def test_the_unstable_case_is_unstable_over_the_whole_axis(unstable_case):
+    """The reference: certified over (0, ∞) on the default grid, a destabilizing pair at
+    κ = 0.435 inside the unscaled boxes; ``complementary_stability`` agrees."""
+    tp, human, env = unstable_case
+    full = robust_stability_margin(tp, human, env, axis="z")
+    assert full.band == (0.0, np.inf) and full.upper < 0.44
+    assert full.verdict == Verdict.NOT_COMPLEMENTARY_STABLE
+    assert not complementary_stability(tp, human, env, axis="z")
+
+
+@pytest.mark.parametrize(
+    "grid",
+    [
+        dict(omega=np.logspace(4, 5, 30), extend=False),
+        dict(omega=np.logspace(6, 7, 30)),
+    ],
+    ids=["[1e4, 1e5] not extended", "[1e6, 1e7] extended"],
+)
+def test_a_band_that_starts_above_the_critical_frequency_gives_no_verdict(unstable_case, grid):
+    import warnings
+
+    tp, human, env = unstable_case
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = robust_stability_margin(tp, human, env, axis="z", **grid)
+    assert res.certified and res.lower >= 1.0  # what holds on the band analysed
+    assert res.band[0] > 1e3 and not res.band_closed
+    assert res.verdict == Verdict.STABLE_ON_BAND_ONLY
+    assert not res.complementary_stable
+    assert not res.to_xarray().complementary_stable.values
+    headline = res.summary().splitlines()[0]
+    assert headline.startswith("No verdict on robust stability")
+    assert f"on [{res.band[0]:.3g}, ∞) rad/s only" in headline
+    assert not complementary_stability(tp, human, env, axis="z", **grid)
+
+
+def test_mu_on_a_grid_that_misses_the_critical_frequency_gives_no_verdict(unstable_case):
+    """μ on 20 frequencies below 1 rad/s: bounds at the mass cap, true margin 0.435."""
+    tp, human, env = unstable_case
+    res = robust_stability_margin(
+        tp, human, env, axis="z", method="mu", omega=np.logspace(-2, 0, 20), extend=False
+    )
+    assert res.lower >= 1.0 and res.grid_limited
+    assert res.verdict == Verdict.STABLE_ON_BAND_ONLY and not res.complementary_stable
+    assert res.summary().startswith("No verdict on robust stability")
+
+
+@pytest.mark.parametrize(
+    ("inputs", "expected"),
+    [
+        (dict(nominal_stable=False, lower=2.0, upper=2.0, certified=True), "nominally unstable"),
+        (dict(lower=1.0, upper=1.0, certified=True), "complementary stable"),
+        (dict(lower=1.2, upper=1.3, certified=False), "stable on the analysed band only"),
+        (dict(lower=1.2, upper=1.3, certified=True, band_closed=False), "stable on the"),
+        (dict(lower=0.5, upper=0.9, certified=True), "not complementary stable"),
+        (dict(lower=0.9, upper=1.1, certified=True), "undecided"),
+    ],
+    ids=["unstable nominal", "certified at 1", "grid", "band above 0", "pair below 1", "bracket"],
+)
+def test_the_verdict_rule(inputs, expected):
+    args = dict(nominal_stable=True, band_closed=True) | inputs
+    assert str(margin_verdict(**args)).startswith(expected)
+    batch = margin_verdict(**{k: np.full((2, 3), v) for k, v in args.items()})
+    assert batch.shape == (2, 3) and np.all(np.char.startswith(batch, expected))

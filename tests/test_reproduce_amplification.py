@@ -113,6 +113,7 @@ def _margins(margin, lower, nominal, capped_by, certified=True, grid_limited=Fal
         capped_by=np.asarray(capped_by),
         grid_limited=grid_limited,
         certified=np.broadcast_to(certified, (n,)),
+        band_closed=np.broadcast_to(certified, (n,)),
     )
 
 

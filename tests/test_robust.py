@@ -8,6 +8,7 @@ from compliant.controllers import Admittance
 from compliant.errors import ParameterError, UnstableNominalLoopError
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
 from compliant.robust import (
+    Verdict,
     nominal_stability,
     robust_stability_margin,
     zero_in_rectangles,
@@ -167,7 +168,9 @@ def test_kuka_margin_map_against_mu_at_sampled_points():
     w = np.logspace(-2, 2, 40)
     res = robust_stability_margin(tp, HUMAN, WALL, omega=w, search="grid", extend=False, axis="z")
     assert np.shape(res.margin) == (3, 2)
-    assert res.complementary_stable[0, 0] and not res.complementary_stable[2, 0]
+    assert res.verdict[0, 0] == Verdict.STABLE_ON_BAND_ONLY  # a grid: no verdict beyond it
+    assert res.verdict[2, 0] == Verdict.NOMINALLY_UNSTABLE
+    assert not np.any(res.complementary_stable)
     sampled = [(i, j) for i in range(3) for j in range(2) if res.nominal_stable[i, j]]
     assert len(sampled) >= 2
     for i, j in sampled[-2:]:

@@ -23,6 +23,7 @@ import numpy as np
 import psutil
 import pytest
 
+from compliant.errors import CorruptUnitError
 from compliant.study import (
     DaskExecutor,
     LocalExecutor,
@@ -31,7 +32,8 @@ from compliant.study import (
     StudySpec,
     run_study,
 )
-from compliant.study.store import unit_checksum
+from compliant.study.store import _with_file_checksum, unit_checksum
+from compliant.study.units import chunk_grid
 from tests.tiny_study import N_UNITS, assert_same_results
 
 #: Environment of the command-line runs: this one without any thread variable.
@@ -244,20 +246,22 @@ def _random_bytes(path: Path) -> None:
 
 
 def _alter_results(path: Path) -> None:
-    """Double one margin and keep everything else, the checksum included."""
+    """Double the margins and keep everything else, the content checksum included; the archive
+    is sealed again with a valid file checksum, so only the content checksum can tell."""
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
     arrays["margin"] = arrays["margin"] * 2.0
-    with open(path, "wb") as f:
-        np.savez(f, **arrays)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    path.write_bytes(_with_file_checksum(buffer.getvalue()))
 
 
 CORRUPTIONS = {
-    "truncated to half": (_truncate, "is damaged"),
+    "truncated to half": (_truncate, "has no file checksum at its end"),
     "emptied": (_empty, "is empty (0 bytes)"),
-    "one bit flipped": (_flip_a_byte, "is damaged"),
+    "one bit flipped": (_flip_a_byte, "does not match its file checksum (a byte changed"),
     "random bytes": (_random_bytes, "is not an .npz archive"),
-    "results altered": (_alter_results, "does not match its checksum"),
+    "results altered": (_alter_results, "does not match its checksum (its content was altered)"),
 }
 
 
@@ -280,6 +284,35 @@ def test_a_damaged_unit_is_reported_and_recomputed(reference, spec_path, tmp_pat
     assert (again.reused, again.computed) == (N_UNITS - 1, 1)
     assert (store / "units" / f"{key}.npz.corrupt").is_file()
     assert_same_results(again.results, run.results)
+
+
+def test_a_change_of_any_byte_or_a_rewrite_is_refused(reference, tmp_path):
+    """Every 13th byte of a unit file flipped in turn (zip headers, array headers and data,
+    the central directory, the checksum itself), and the file rewritten by ``numpy.savez``
+    with its arrays unchanged: each is refused, and the intact file reads."""
+    run, _ = reference
+    spec = run.results.spec
+    structure = spec.structure("admittance")
+    values = {k: g.values() for k, g in structure.grids.items()}
+    unit = chunk_grid(spec, structure, values, level=0, configuration=1, axis="z")[2]
+    store = ResultsStore.open(run.store)
+    source = store.unit_path(unit)
+    intact = source.read_bytes()
+    copy = ResultsStore(tmp_path, store.manifest)
+    (tmp_path / "units").mkdir()
+    target = copy.unit_path(unit)
+    target.write_bytes(intact)
+    assert copy.load(unit).keys() == store.load(unit).keys()
+    for position in range(0, len(intact), 13):
+        damaged = bytearray(intact)
+        damaged[position] ^= 0x10
+        target.write_bytes(bytes(damaged))
+        with pytest.raises(CorruptUnitError):
+            copy.load(unit)
+    with np.load(source) as data:
+        np.savez(target, **{k: data[k] for k in data.files})
+    with pytest.raises(CorruptUnitError, match="has no file checksum"):
+        copy.load(unit)
 
 
 def test_the_checksum_covers_the_key_and_every_array():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import tomllib
 from pathlib import Path
 
@@ -371,6 +372,48 @@ def test_a_malformed_file_names_the_field_and_its_line(tmp_path, case):
     assert err.field == field, str(err)
     assert err.line == line, str(err)
     assert str(err).startswith(f"{path}:{line}: {field}: "), str(err)
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "message"),
+    [
+        (
+            _replace("gain = {", "gian = {"),
+            "structures[0].gian",
+            "unknown field; did you mean 'gain'?",
+        ),
+        (_replace('name = "t"', 'nmae = "t"'), "study.nmae", "unknown field; did you mean 'name'?"),
+        (
+            BASE + "[execution]\nchunk_sise = 4\n",
+            "execution.chunk_sise",
+            "unknown field; did you mean 'chunk_size'?",
+        ),
+    ],
+    ids=["a required key misspelt", "an optional key misspelt", "an execution key misspelt"],
+)
+def test_a_misspelt_key_is_named_as_unknown_with_the_nearest_known_key(
+    tmp_path, text, field, message
+):
+    with pytest.raises(StudySpecError) as info:
+        StudySpec.from_toml(_write(tmp_path, text))
+    assert info.value.field == field
+    assert info.value.reason == message
+
+
+def test_a_study_above_the_parameter_set_limit_is_refused_with_its_size_and_time(tmp_path):
+    # 1 configuration × 1 axis × 3,000 × 3,000 sets × 2 levels = 18 M sets.
+    big = BASE.replace("points = 3}", "points = 3000}") + "[refinement]\nlevels = 1\n"
+    with pytest.raises(StudySpecError) as info:
+        StudySpec.from_toml(_write(tmp_path, big))
+    assert info.value.field == "execution.parameter_set_limit"
+    assert "18,000,000 parameter sets" in info.value.reason
+    assert re.search(r"about [\d.]+ h on the \d+ cores", info.value.reason)
+    assert "parameter_set_limit = 18000000 if that is intended" in info.value.reason
+    intended = StudySpec.from_toml(
+        _write(tmp_path, big + "[execution]\nparameter_set_limit = 18000000\n", "ok.toml")
+    )
+    assert intended.parameter_sets == 18_000_000
+    assert intended.digest == dataclasses.replace(intended, parameter_set_limit=10**9).digest
 
 
 def test_a_missing_top_level_table_is_named_without_a_line(tmp_path):

@@ -173,8 +173,10 @@ def _block(c_beta, c_t, c_i, stable):
     return {
         "nominal_stable": ok,
         "certified": ok,
+        "band_closed": ok,
         "margin": np.where(ok, 1.05, 0.5),
         "margin_lower": np.where(ok, 1.04, 0.4),
+        "margin_upper": np.where(ok, 1.05, 0.5),
         "C_beta": np.asarray(c_beta, float),
         "C_T": np.asarray(c_t, float),
         "C_I": np.asarray(c_i, float),

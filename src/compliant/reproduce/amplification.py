@@ -259,11 +259,11 @@ def verified_complementary_stable(margins: RobustStabilityMargin) -> NDArray:
     Returns
     -------
     ndarray of bool
-        Nominally stable, not grid-limited, certified, and certified lower bound ≥ 1.
+        Where the verdict is complementary stable
+        (:attr:`~compliant.robust.RobustStabilityMargin.complementary_stable`: nominally
+        stable, not grid-limited, certified over (0, ∞), certified lower bound ≥ 1).
     """
-    ok = np.asarray(margins.nominal_stable, dtype=bool) & np.asarray(margins.certified, dtype=bool)
-    ok &= np.asarray(margins.lower, dtype=float) >= 1.0
-    return ok & (not margins.grid_limited)
+    return np.asarray(margins.complementary_stable, dtype=bool)
 
 
 #: Classes of :func:`margin_classes`, in the order of their codes 0–4.

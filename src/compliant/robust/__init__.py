@@ -3,13 +3,15 @@
 from compliant.robust.exact import Rectangle, zero_in_rectangles, zero_witness
 from compliant.robust.margin import complementary_stability, robust_stability_margin
 from compliant.robust.nominal import nominal_stability
-from compliant.robust.result import CappedBy, RobustStabilityMargin
+from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, margin_verdict
 
 __all__ = [
     "CappedBy",
     "Rectangle",
     "RobustStabilityMargin",
+    "Verdict",
     "complementary_stability",
+    "margin_verdict",
     "nominal_stability",
     "robust_stability_margin",
     "zero_in_rectangles",

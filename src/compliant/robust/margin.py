@@ -42,7 +42,7 @@ from compliant.robust.mu import (
     mu_upper_bound,
 )
 from compliant.robust.nominal import Multilinear, nominal_loop
-from compliant.robust.result import CappedBy, RobustStabilityMargin
+from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, margin_verdict
 from compliant.robust.search import (
     kappa_brackets,
     kappa_search,
@@ -653,6 +653,7 @@ def robust_stability_margin(
     ends = np.minimum(np.minimum(kappa0, kappa_inf), cap)
     certified = np.zeros(batch, dtype=bool)
     certified_lower = np.zeros(batch)
+    band_closed = np.zeros(batch, dtype=bool)
     covered_low = False
     if search == "certified":
         # Nominally stable two-ports only: an unstable one has no margin to certify.
@@ -679,6 +680,9 @@ def robust_stability_margin(
             prob, idx, w, low, start, evaluate, operator, environment, gap=gap, known=w
         )
         covered_low = bool(np.all(covered))
+        flat_closed = np.zeros(n_pt, dtype=bool)
+        flat_closed[idx] = cs.certified & covered
+        band_closed = flat_closed.reshape(batch)
         improved = np.zeros(n_pt, dtype=bool)
         improved[idx] = cs.upper < start
         new_upper = np.full(n_pt, np.inf)
@@ -799,6 +803,7 @@ def robust_stability_margin(
         grid_limited=grid_limited,
         certified=_scalar(certified),
         band=band,
+        band_closed=_scalar(band_closed),
         notes=tuple(notes)
         + (
             ()
@@ -854,8 +859,13 @@ def complementary_stability(
     kappa0 = zero_end.kappa(operator, environment)
     kappa_inf = _infinite_frequency(prob.realization, operator, environment, batch)
     cap = min(operator.mass_limit, environment.mass_limit)
-    out = np.broadcast_to(stable, batch) & (kappa0 >= 1.0) & (kappa_inf >= 1.0) & (cap >= 1.0)
-    todo = np.flatnonzero(out.ravel())
+    stable = np.broadcast_to(stable, batch)
+    # Upper bounds in closed form: a real pole through s = 0 or ∞, a mass reaching zero.
+    upper = np.minimum(np.minimum(kappa0, kappa_inf), cap).ravel().copy()
+    lower = np.zeros(upper.size)
+    certified = np.zeros(upper.size, dtype=bool)
+    closed = np.zeros(upper.size, dtype=bool)
+    todo = np.flatnonzero(stable.ravel() & (upper >= 1.0))
     if todo.size:
 
         def evaluate(
@@ -881,11 +891,20 @@ def complementary_stability(
             stop_below=1.0,
             widen=False,
         )
-        # A two-port the search cannot close (margin within rounding of 1), or whose band
-        # below the search's start is not decided, counts as not complementary stable: the
+        # Where the search at κ = 1 closed without a zero, the margin's certified lower bound
+        # is ≥ 1. A two-port the search cannot close (a margin within rounding of 1), or whose
+        # band below the search's start is not decided, is not complementary stable: the
         # verdict never errs on the optimistic side.
-        verdict = cs.certified & (cs.upper >= 1.0) & covered
-        flat_out = out.ravel().copy()
-        flat_out[todo] = verdict
-        out = flat_out.reshape(batch)
+        lower[todo] = np.where(cs.certified & (cs.upper >= 1.0), 1.0, 0.0)
+        upper[todo] = np.minimum(upper[todo], cs.upper)
+        certified[todo] = cs.certified
+        closed[todo] = covered
+    verdict = margin_verdict(
+        nominal_stable=stable.ravel(),
+        lower=lower,
+        upper=upper,
+        certified=certified,
+        band_closed=closed,
+    )
+    out = (verdict == Verdict.COMPLEMENTARY_STABLE).reshape(batch)
     return _scalar(out)

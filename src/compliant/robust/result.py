@@ -15,7 +15,7 @@ from compliant.errors import (
     ShapeError,
 )
 
-__all__ = ["CappedBy", "RobustStabilityMargin"]
+__all__ = ["CappedBy", "RobustStabilityMargin", "Verdict", "margin_verdict"]
 
 
 class CappedBy(StrEnum):
@@ -34,6 +34,69 @@ class CappedBy(StrEnum):
     INFINITE_FREQUENCY = "infinite frequency"
     #: The nominal loop is unstable: there is no margin.
     UNSTABLE_NOMINAL = "unstable nominal"
+
+
+class Verdict(StrEnum):
+    """What a margin result establishes about complementary stability (eq. 2.11).
+
+    Members compare equal to their values (:func:`margin_verdict`).
+    """
+
+    #: The nominal loop is unstable.
+    NOMINALLY_UNSTABLE = "nominally unstable"
+    #: No operator and environment of the unscaled boxes destabilize the loop at any frequency
+    #: of (0, ∞), nor at s = 0 or s = ∞: certified, with the band below the grid decided.
+    COMPLEMENTARY_STABLE = "complementary stable"
+    #: A destabilizing pair inside the unscaled boxes was found and verified (upper < 1).
+    NOT_COMPLEMENTARY_STABLE = "not complementary stable"
+    #: No destabilizing pair on the frequencies analysed (lower ≥ 1), but these do not cover
+    #: (0, ∞): a grid, or a certified band that starts above 0. Not robust stability.
+    STABLE_ON_BAND_ONLY = "stable on the analysed band only"
+    #: The bounds bracket 1.
+    UNDECIDED = "undecided"
+
+
+def margin_verdict(
+    *,
+    nominal_stable: bool | ArrayLike,
+    lower: float | ArrayLike,
+    upper: float | ArrayLike,
+    certified: bool | ArrayLike,
+    band_closed: bool | ArrayLike,
+) -> Verdict | NDArray:
+    """The verdict of a margin: the one rule every report of complementary stability uses.
+
+    Complementary stable only where the nominal loop is stable, the certified search closed
+    with a lower bound ≥ 1, and the analysed band is the whole axis (0, ∞) (``band_closed``);
+    not complementary stable wherever a verified destabilizing pair lies inside the unscaled
+    boxes (upper < 1); stable on the analysed band only where lower ≥ 1 holds on a band that
+    is not (0, ∞) or on a grid; undecided otherwise.
+
+    Parameters
+    ----------
+    nominal_stable, certified, band_closed : bool or array_like of bool
+        Per two-port: nominal loop stable; certified search closed; verdict band (0, ∞).
+    lower, upper : float or array_like
+        Bounds of the margin κ (dimensionless).
+
+    Returns
+    -------
+    Verdict or ndarray of str
+        A :class:`Verdict` for scalar inputs, else an array of their values (broadcast shape).
+    """
+    stable, lo, up, cert, closed = np.broadcast_arrays(
+        np.asarray(nominal_stable, dtype=bool),
+        np.asarray(lower, dtype=float),
+        np.asarray(upper, dtype=float),
+        np.asarray(certified, dtype=bool),
+        np.asarray(band_closed, dtype=bool),
+    )
+    out = np.full(stable.shape, str(Verdict.UNDECIDED), dtype="<U32")
+    out[lo >= 1.0] = Verdict.STABLE_ON_BAND_ONLY
+    out[(lo >= 1.0) & cert & closed] = Verdict.COMPLEMENTARY_STABLE
+    out[up < 1.0] = Verdict.NOT_COMPLEMENTARY_STABLE
+    out[~stable] = Verdict.NOMINALLY_UNSTABLE
+    return Verdict(str(out)) if out.ndim == 0 else out
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,6 +147,9 @@ class RobustStabilityMargin:
         expansion at s = 0 decides the band below the search's start at every point, else
         (ε, ∞) with ε the grid's first frequency (s = 0 and s = ∞ decided in closed form);
         the grid's ends otherwise.
+    band_closed : bool or ndarray
+        Per two-port: the certified search closed over the whole axis (0, ∞), the band below
+        the grid decided at s = 0. Only there can the verdict be complementary stable.
     notes : tuple of str
         What the analysis could not check for this input.
     """
@@ -104,6 +170,7 @@ class RobustStabilityMargin:
     grid_limited: bool = False
     certified: bool | NDArray = False
     band: tuple[float, float] = (0.0, np.inf)
+    band_closed: bool | NDArray = False
     notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
@@ -144,23 +211,16 @@ class RobustStabilityMargin:
         capped = str(pick(self.capped_by))
         certified = bool(pick(self.certified))
         w = float(pick(self.critical_frequency))
-        lines = []
-        if not stable:
-            lines.append("The nominal loop is unstable: there is no robust-stability margin.")
-        elif lower >= 1.0 and certified and not self.grid_limited:
-            lines.append("The loop is robustly stable for the modelled uncertainty.")
-        elif lower >= 1.0:
-            lines.append(
-                "The loop is robustly stable on the frequencies analysed only (not certified "
-                "between them)."
-            )
-        elif upper < 1.0:
-            lines.append("The loop is NOT robustly stable for the modelled uncertainty.")
-        else:
-            lines.append("Robust stability is undecided: the bounds bracket 1.")
+        closed = bool(pick(self.band_closed))
+        verdict = self.verdict if np.ndim(self.verdict) == 0 else Verdict(str(pick(self.verdict)))
+        lo, hi = (0.0, np.inf) if closed else self.band
+        lines = [_headline(verdict, lo, hi, np.size(self.omega), certified)]
         if stable:
+            where = (
+                "On the analysed band only, it" if verdict == Verdict.STABLE_ON_BAND_ONLY else "It"
+            )
             lines.append(
-                f"-- It tolerates up to {100 * lower:.4g}% of the modelled uncertainty "
+                f"-- {where} tolerates up to {100 * lower:.4g}% of the modelled uncertainty "
                 f"(margin {margin:.6g}, bounds [{lower:.6g}, {upper:.6g}])."
             )
             if capped == "":
@@ -179,14 +239,18 @@ class RobustStabilityMargin:
                     CappedBy.INFINITE_FREQUENCY: "closed-loop roots escape through s = ∞",
                 }.get(capped, capped)
                 lines.append(f"-- The margin is limited because {what}.")
-        lo, hi = self.band
         if self.grid_limited:
             lines.append(
                 f"-- Grid-limited: decided on {np.size(self.omega)} frequencies in "
                 f"[{lo:.3g}, {hi:.3g}] rad/s only; a critical frequency between them can be missed."
             )
+        elif certified and closed:
+            lines.append("-- Certified over every frequency of (0, ∞) rad/s, s = 0 and s = ∞.")
         elif certified:
-            lines.append(f"-- Certified over every frequency of [{lo:.3g}, {hi:.3g}] rad/s.")
+            lines.append(
+                f"-- Certified over every frequency of [{lo:.3g}, ∞) rad/s only: below "
+                f"{lo:.3g} rad/s no pole crossing is excluded except the real one through s = 0."
+            )
         else:
             lines.append("-- The certified search did not close: the lower bound is the grid's.")
         lines += [f"-- Note: {n}" for n in self.notes]
@@ -211,7 +275,8 @@ class RobustStabilityMargin:
         -------
         xarray.Dataset
             Variables margin, lower, upper, critical_frequency (rad/s), nominal_stable,
-            certified, complementary_stable, capped_by, the destabilizing values (SI units in
+            certified, band_closed, verdict, complementary_stable, capped_by, the
+            destabilizing values (SI units in
             their attributes) and per_frequency over the dimension ``omega`` (rad/s).
         """
         import xarray as xr
@@ -232,6 +297,8 @@ class RobustStabilityMargin:
             ),
             "nominal_stable": (dims, np.broadcast_to(self.nominal_stable, shape)),
             "certified": (dims, np.broadcast_to(self.certified, shape)),
+            "band_closed": (dims, np.broadcast_to(self.band_closed, shape)),
+            "verdict": (dims, np.broadcast_to(np.asarray(self.verdict, dtype=str), shape)),
             "complementary_stable": (dims, np.broadcast_to(self.complementary_stable, shape)),
             "capped_by": (dims, np.broadcast_to(np.asarray(self.capped_by, dtype=str), shape)),
             "per_frequency": ((*dims, "omega"), np.asarray(self.per_frequency, dtype=float)),
@@ -252,8 +319,42 @@ class RobustStabilityMargin:
         )
 
     @property
+    def verdict(self) -> Verdict | NDArray:
+        """What the result establishes (:func:`margin_verdict`)."""
+        return margin_verdict(
+            nominal_stable=self.nominal_stable,
+            lower=self.lower,
+            upper=self.upper,
+            certified=np.asarray(self.certified) & (not self.grid_limited),
+            band_closed=np.asarray(self.band_closed) & (not self.grid_limited),
+        )
+
+    @property
     def complementary_stable(self) -> bool | NDArray:
-        """Margin ≥ 1 with a stable nominal loop (eq. 2.11)."""
-        out = np.asarray(self.margin) >= 1.0
-        out &= np.asarray(self.nominal_stable)
+        """The verdict is complementary stable (eq. 2.11): certified over (0, ∞) with a lower
+        bound ≥ 1 and a stable nominal loop. False on a grid or a band that is not (0, ∞),
+        whatever the margin there (:attr:`verdict` says what holds)."""
+        out = np.asarray(self.verdict) == Verdict.COMPLEMENTARY_STABLE
         return bool(out) if out.ndim == 0 else out
+
+
+def _headline(verdict: Verdict, lo: float, hi: float, n_omega: int, certified: bool) -> str:
+    """The first line of :meth:`RobustStabilityMargin.summary`."""
+    if verdict == Verdict.NOMINALLY_UNSTABLE:
+        return "The nominal loop is unstable: there is no robust-stability margin."
+    if verdict == Verdict.COMPLEMENTARY_STABLE:
+        return "The loop is robustly stable for the modelled uncertainty."
+    if verdict == Verdict.NOT_COMPLEMENTARY_STABLE:
+        return "The loop is NOT robustly stable for the modelled uncertainty."
+    if verdict == Verdict.UNDECIDED:
+        return "Robust stability is undecided: the bounds bracket 1."
+    if certified:
+        return (
+            f"No verdict on robust stability: stable for the modelled uncertainty on "
+            f"[{lo:.3g}, ∞) rad/s only; below {lo:.3g} rad/s it is not decided."
+        )
+    return (
+        f"No verdict on robust stability: stable for the modelled uncertainty on the "
+        f"{n_omega} frequencies analysed in [{lo:.3g}, {hi:.3g}] rad/s only, not between or "
+        "beyond them."
+    )

@@ -8,6 +8,7 @@ it is written (the line of its table when the field is missing).
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import re
@@ -20,6 +21,7 @@ from compliant.errors import StudySpecError
 from compliant.study._lines import Path as KeyPath
 from compliant.study._lines import format_path, key_lines, line_of, parse_path
 from compliant.study.spec import (
+    PARAMETER_SET_LIMIT,
     STRUCTURE_TYPES,
     ConfigurationsSpec,
     CostSpec,
@@ -113,6 +115,9 @@ class _Node:
                     raise self.error(
                         key, f"is required: the file has no [{format_path(self.path)}] table"
                     )
+                typo = self._misspelling_of(key)
+                if typo is not None:
+                    raise self.error(typo, f"unknown field; did you mean {key!r}?")
                 raise self.error(key, "is required (missing)")
             return default
         value = self.data[key]
@@ -139,11 +144,20 @@ class _Node:
             raise self.error(key, "must hold at least one table")
         return [_Node(d, (*self.path, key, i), self.ctx, True) for i, d in enumerate(items)]
 
+    def _misspelling_of(self, key: str) -> str | None:
+        """A key of the table, not read so far, that looks like a misspelt ``key``."""
+        unread = [k for k in self.data if k not in self.used and isinstance(k, str)]
+        close = difflib.get_close_matches(key, unread, n=1, cutoff=0.6)
+        return close[0] if close else None
+
     def finish(self) -> None:
-        """Refuse keys that were not read."""
+        """Refuse keys that were not read, naming the nearest known one."""
         extra = [k for k in self.data if k not in self.used]
         if extra:
             first = min(extra, key=lambda k: line_of(self.ctx.lines, (*self.path, k)) or 0)
+            close = difflib.get_close_matches(str(first), sorted(self.used), n=1, cutoff=0.6)
+            if close:
+                raise self.error(first, f"unknown field; did you mean {close[0]!r}?")
             known = ", ".join(sorted(self.used))
             raise self.error(first, f"unknown field; expected one of {known}")
 
@@ -363,6 +377,7 @@ def read_spec(text: str, *, source: str | None, base: Path) -> StudySpec:
     hardware.finish()
     execution = root.table("execution")
     chunk_size = execution.get("chunk_size", "int", 250)
+    limit = execution.get("parameter_set_limit", "int", PARAMETER_SET_LIMIT)
     execution.finish()
     root.finish()
 
@@ -379,6 +394,7 @@ def read_spec(text: str, *, source: str | None, base: Path) -> StudySpec:
         margin=margin,
         min_time_constant=min_time_constant,
         chunk_size=chunk_size,
+        parameter_set_limit=limit,
         source=text,
     )
     built = robot_node.build(robot.checked_build)

@@ -36,7 +36,17 @@ SEED_TABLE_2_1 = {
     "admittance": (0.0051, 6.168e-5, 0.4360, 0.1606),
     "lead_lag": (8.730e-4, 6.452e-5, 0.3147, 0.0746),
 }
-_FIELDS = ("nominal_stable", "certified", "margin", "margin_lower", "critical_frequency", *COSTS)
+_FIELDS = (
+    "nominal_stable",
+    "certified",
+    "band_closed",
+    "margin",
+    "margin_lower",
+    "margin_upper",
+    "critical_frequency",
+    *COSTS,
+)
+_BOOLEAN = ("nominal_stable", "certified", "band_closed")
 
 
 def dataset_block(
@@ -70,7 +80,7 @@ def dataset_block(
     block = {}
     for name in _FIELDS:
         values = sel[name].values.ravel()
-        block[name] = values.astype(bool) if name in ("nominal_stable", "certified") else values
+        block[name] = values.astype(bool) if name in _BOOLEAN else values
     return params, block
 
 

@@ -31,6 +31,7 @@ CAPPED_BY = tuple(str(c) for c in CappedBy)
 RESULT_FIELDS = (
     "nominal_stable",
     "certified",
+    "band_closed",
     "margin",
     "margin_lower",
     "margin_upper",
@@ -73,8 +74,9 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     Returns
     -------
     dict of str to ndarray, each of shape (unit.size,)
-        ``nominal_stable`` and ``certified`` (bool); ``margin``, ``margin_lower`` and
-        ``margin_upper`` (dimensionless, 0 for a nominally unstable loop);
+        ``nominal_stable``, ``certified`` and ``band_closed`` (bool: the verdict covers
+        (0, ∞), :attr:`~compliant.robust.RobustStabilityMargin.band_closed`); ``margin``,
+        ``margin_lower`` and ``margin_upper`` (dimensionless, 0 for a nominally unstable loop);
         ``critical_frequency`` (rad/s, NaN when capped or unstable); ``capped_by`` (int8
         code into :data:`CAPPED_BY`); ``C_beta`` (–), ``C_T`` (m/(N·s)), ``C_I`` (m·s/N, ∞
         where a nominally unstable response overflows, NaN where Y_eo has no set point:
@@ -113,6 +115,7 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     if m is None:  # every set of the chunk is nominally unstable
         out["nominal_stable"] = np.zeros(n, dtype=bool)
         out["certified"] = np.zeros(n, dtype=bool)
+        out["band_closed"] = np.zeros(n, dtype=bool)
         for name in ("margin", "margin_lower", "margin_upper"):
             out[name] = np.zeros(n)
         out["critical_frequency"] = np.full(n, np.nan)
@@ -120,6 +123,7 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     else:
         out["nominal_stable"] = np.asarray(m.nominal_stable, dtype=bool).reshape(n)
         out["certified"] = np.asarray(m.certified, dtype=bool).reshape(n)
+        out["band_closed"] = np.broadcast_to(np.asarray(m.band_closed, dtype=bool), n).copy()
         out["margin"] = np.asarray(m.margin, dtype=float).reshape(n)
         out["margin_lower"] = np.asarray(m.lower, dtype=float).reshape(n)
         out["margin_upper"] = np.asarray(m.upper, dtype=float).reshape(n)

@@ -75,7 +75,7 @@ def map_figures(
     x, y = (ds[k].values for k in names)
     kind = spec.structure(structure).kind
     labels = [f"{kind.symbols[k]} ({kind.units[k]})" for k in names]
-    stable = ds.complementary_stable.values == 1
+    stable = ds.admissible.values == 1
     table = results.optimum
     row = table[
         (table.configuration == configuration)

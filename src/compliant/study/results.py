@@ -6,8 +6,12 @@ its dimensions are (configuration, axis, *<parameter>_index) with each parameter
 over (configuration, axis, <parameter>_index); where a configuration and axis were not refined
 (no admissible set before), its coordinates are NaN and its flags −1 ("not evaluated").
 
-Variables (all per parameter set): ``nominal_stable``, ``certified``, ``complementary_stable``
-(flags, int8 with CF ``flag_values``/``flag_meanings``), ``margin``, ``margin_lower``,
+Variables (all per parameter set): ``nominal_stable``, ``certified``, ``band_closed``,
+``complementary_stable`` and ``admissible`` (flags, int8 with CF ``flag_values``/
+``flag_meanings``), ``verdict`` (int8 code of :class:`~compliant.robust.Verdict`: complementary
+stable only when certified over (0, ∞); ``admissible`` is what the study ranks, the same for the
+certified search and "stable on the analysed band only" for a grid search), ``margin``,
+``margin_lower``,
 ``margin_upper``, ``critical_frequency``, ``capped_by`` (int8 code), ``C_beta``, ``C_T``,
 ``C_I`` (eqs. 2.23–2.25), ``C_beta_norm``, ``C_T_norm``, ``C_I_norm`` and ``global_cost``
 (eqs. 2.26–2.31, NaN where not admissible); per configuration ``joint_angles`` and per
@@ -28,23 +32,29 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from compliant.errors import StudyIncompleteError
+from compliant.robust.result import Verdict
 from compliant.study.evaluate import CAPPED_BY, RESULT_FIELDS
-from compliant.study.scoring import COSTS, Block, admissible, score
+from compliant.study.scoring import COSTS, Block, admissible, score, verdicts
 from compliant.study.spec import TRANSLATIONAL_AXES, StructureSpec, StudySpec
 from compliant.study.store import ResultsStore, atomic_write
 from compliant.study.units import Grids
 
-__all__ = ["FLAGS", "StudyResults", "assemble"]
+__all__ = ["FLAGS", "VERDICTS", "StudyResults", "assemble"]
 
 #: Variables stored as int8 flags.
-FLAGS = ("nominal_stable", "certified", "complementary_stable")
+FLAGS = ("nominal_stable", "certified", "band_closed", "complementary_stable", "admissible")
+#: The verdicts, by their code in the ``verdict`` variable.
+VERDICTS = tuple(str(v) for v in Verdict)
 
 _ATTRS: dict[str, dict[str, str]] = {
     "nominal_stable": {"long_name": "nominal coupled loop stable (closed-loop poles)"},
-    "certified": {"long_name": "certified margin search closed over all frequencies"},
+    "certified": {"long_name": "certified margin search closed (on the band of band_closed)"},
+    "band_closed": {"long_name": "the margin's verdict covers all frequencies (0, inf)"},
     "complementary_stable": {
-        "long_name": "admissible: complementary stable (eq. 2.11), as verified by the search"
+        "long_name": "complementary stable (eq. 2.11), certified over all frequencies"
     },
+    "admissible": {"long_name": "ranked by the study: complementary stable as its search verifies"},
+    "verdict": {"long_name": "what the margin establishes (compliant.robust.Verdict)"},
     "margin": {"long_name": "robust stability margin κ* (eq. 2.11)", "units": "1"},
     "margin_lower": {"long_name": "certified lower bound of κ*", "units": "1"},
     "margin_upper": {"long_name": "upper bound of κ* (a destabilizing pair)", "units": "1"},
@@ -94,8 +104,8 @@ def _dataset(
     dims = ["configuration", "axis", *(f"{k}_index" if refined else k for k in names)]
     missing = -1 if refined else 0
     data: dict[str, NDArray] = {}
-    for name in (*RESULT_FIELDS, "complementary_stable", *_SCORED):
-        if name in FLAGS or name == "capped_by":
+    for name in (*RESULT_FIELDS, "complementary_stable", "admissible", "verdict", *_SCORED):
+        if name in FLAGS or name in ("capped_by", "verdict"):
             data[name] = np.full(full, missing, dtype=np.int8)
         else:
             data[name] = np.full(full, np.nan)
@@ -111,8 +121,12 @@ def _dataset(
             extra = scored[key]
             for name in RESULT_FIELDS:
                 data[name][c, j] = np.asarray(block[name]).reshape(shape)
-            stable = admissible(block, spec.margin.search)
+            verdict = verdicts(block)
+            codes = np.array([VERDICTS.index(v) for v in verdict.ravel()], dtype=np.int8)
+            data["verdict"][c, j] = codes.reshape(shape)
+            stable = verdict == Verdict.COMPLEMENTARY_STABLE
             data["complementary_stable"][c, j] = stable.reshape(shape)
+            data["admissible"][c, j] = admissible(block, spec.margin.search).reshape(shape)
             for name in _SCORED:
                 data[name][c, j] = extra[name].reshape(shape)
     variables = {}
@@ -126,6 +140,11 @@ def _dataset(
             codes = list(range(-1 if refined else 0, len(CAPPED_BY)))
             attrs["flag_values"] = np.array(codes, dtype=np.int8)
             attrs["flag_meanings"] = ("not_evaluated " if refined else "") + _CAPPED_NAMES
+        elif name == "verdict":
+            codes = list(range(-1 if refined else 0, len(VERDICTS)))
+            attrs["flag_values"] = np.array(codes, dtype=np.int8)
+            meanings = " ".join(v.replace(" ", "_") for v in VERDICTS)
+            attrs["flag_meanings"] = ("not_evaluated " if refined else "") + meanings
         variables[name] = (dims, values, attrs)
     kind = structure.kind
     coords: dict[str, object] = {
@@ -147,7 +166,11 @@ def _dataset(
     variables["compliance"] = (
         ["configuration", "axis"],
         compliance,
-        {"long_name": "Cartesian compliance J K_θ⁻¹ Jᵀ along the axis, K_θ = I (eq. 2.36)"},
+        {
+            "long_name": "Cartesian compliance J K_θ⁻¹ Jᵀ along the axis, K_θ = I N·m/rad "
+            "(eq. 2.36)",
+            "units": "m/N",
+        },
     )
     certified = spec.margin.search == "certified"
     attrs = {

@@ -467,8 +467,7 @@ def _verified_stable(
     except UnstableNominalLoopError:
         return np.zeros(n, dtype=bool), np.zeros(n), np.zeros(n)
     lower = np.asarray(m.lower, dtype=float).reshape(n)
-    stable = np.asarray(m.nominal_stable, dtype=bool).reshape(n)
-    stable = stable & np.asarray(m.certified, dtype=bool).reshape(n) & (lower >= 1.0)
+    stable = np.asarray(m.complementary_stable, dtype=bool).reshape(n)
     return stable, np.asarray(m.margin, dtype=float).reshape(n), lower
 
 

@@ -17,9 +17,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant.robust.result import Verdict, margin_verdict
 from compliant.twoport.indices import normalize_costs
 
-__all__ = ["COSTS", "admissible", "optimum", "score"]
+__all__ = ["COSTS", "admissible", "optimum", "score", "verdicts"]
 
 #: The raw costs of eqs. 2.23–2.25, in the order of the weights w.
 COSTS = ("C_beta", "C_T", "C_I")
@@ -27,28 +28,54 @@ COSTS = ("C_beta", "C_T", "C_I")
 Block = Mapping[str, NDArray]
 
 
-def admissible(block: Block, search: str) -> NDArray:
-    """The parameter sets that are complementary stable, as far as the search verifies it.
+def verdicts(block: Block) -> NDArray:
+    """The verdict of every evaluated set (:func:`~compliant.robust.margin_verdict`).
 
     Parameters
     ----------
     block : mapping of str to ndarray
-        Evaluated sets: ``nominal_stable``, ``certified``, ``margin``, ``margin_lower``
-        (:func:`~compliant.study.evaluate_unit`).
+        Evaluated sets: ``nominal_stable``, ``certified``, ``band_closed``, ``margin_lower``,
+        ``margin_upper`` (:func:`~compliant.study.evaluate_unit`).
+
+    Returns
+    -------
+    ndarray of str
+        Values of :class:`~compliant.robust.Verdict`.
+    """
+    return np.asarray(
+        margin_verdict(
+            nominal_stable=block["nominal_stable"],
+            lower=block["margin_lower"],
+            upper=block["margin_upper"],
+            certified=block["certified"],
+            band_closed=block["band_closed"],
+        )
+    )
+
+
+def admissible(block: Block, search: str) -> NDArray:
+    """The parameter sets the study may rank: complementary stable, as far as its search
+    verifies it.
+
+    Parameters
+    ----------
+    block : mapping of str to ndarray
+        Evaluated sets (:func:`verdicts`).
     search : {"certified", "refined", "grid"}
         The margin search of the study.
 
     Returns
     -------
     ndarray of bool
-        Certified search: nominally stable, the search closed, and the certified lower bound
-        of the margin ≥ 1 (eq. 2.11 verified over all frequencies). Grid-limited searches:
-        nominally stable and margin ≥ 1 on the searched frequencies.
+        Certified search: the verdict is complementary stable (eq. 2.11 verified over (0, ∞):
+        nominally stable, the search closed, the band below the grid decided, certified lower
+        bound ≥ 1). Grid-limited searches: lower bound ≥ 1 on the searched frequencies (the
+        verdict stable on the analysed band only, the most such a search can say).
     """
-    ok = np.asarray(block["nominal_stable"], dtype=bool)
+    verdict = verdicts(block)
     if search == "certified":
-        return ok & np.asarray(block["certified"], dtype=bool) & (block["margin_lower"] >= 1.0)
-    return ok & (np.asarray(block["margin"]) >= 1.0)
+        return verdict == Verdict.COMPLEMENTARY_STABLE
+    return (verdict == Verdict.COMPLEMENTARY_STABLE) | (verdict == Verdict.STABLE_ON_BAND_ONLY)
 
 
 def _rankable(block: Block, search: str, weights: NDArray) -> NDArray:

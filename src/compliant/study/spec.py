@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -38,6 +39,8 @@ from compliant.robots import (
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
+    "CPU_SECONDS_PER_SET",
+    "PARAMETER_SET_LIMIT",
     "STRUCTURE_TYPES",
     "TRANSLATIONAL_AXES",
     "ConfigurationsSpec",
@@ -55,6 +58,11 @@ __all__ = [
 
 #: The Cartesian axes a study evaluates, each on its own (pseudo-decoupling, §2.4).
 TRANSLATIONAL_AXES = ("x", "y", "z")
+#: Default of :attr:`StudySpec.parameter_set_limit`.
+PARAMETER_SET_LIMIT = 10_000_000
+#: One core's time per parameter set (s), for the estimate of a refused study: the full study
+#: (``studies/full.toml``, 1.56 M sets) took 5,146 s on two cores.
+CPU_SECONDS_PER_SET = 6.6e-3
 #: Names usable in file names (structures and configurations become parts of unit keys).
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]*$")
 
@@ -714,6 +722,13 @@ class ConfigurationsSpec:
                     f"[{lo[out[0]]:.6g}, {hi[out[0]]:.6g}]",
                 )
 
+    @property
+    def count(self) -> int:
+        """Number of configurations (known before they are resolved)."""
+        trajectory = len(kuka_lwr4_trajectory()) if self.trajectory == "fig_2_13" else 0
+        path = self.path.points if self.path is not None else 0
+        return len(self.poses) + len(self.joints) + trajectory + path
+
     def resolve(self, robot: ElasticJointRobot) -> list[tuple[str, NDArray]]:
         """The configurations (name, q in rad), solving the inverse kinematics of ``path``.
 
@@ -956,14 +971,19 @@ class StudySpec:
         admittance's m_v/c_v and a lead/lag's 1/p may not lie below it.
     chunk_size : int
         Parameter sets per unit of work, ≥ 1.
+    parameter_set_limit : int
+        The most parameter sets a study may evaluate (:attr:`parameter_sets`, all levels), ≥ 1;
+        :data:`PARAMETER_SET_LIMIT` by default. A study above it is refused with its count
+        and an estimate of its time; raise the limit to say the size is intended. Not part
+        of :attr:`digest` (it does not change the results).
     source : str, optional
         The TOML text the study was read from (kept for the results; not compared).
 
     Raises
     ------
     StudySpecError
-        If a field is of the wrong type or out of range, or a grid reaches below the hardware
-        limit.
+        If a field is of the wrong type or out of range, a grid reaches below the hardware
+        limit, or the study has more parameter sets than ``parameter_set_limit``.
     """
 
     robot: RobotSpec
@@ -980,6 +1000,7 @@ class StudySpec:
     margin: MarginSpec = field(default_factory=MarginSpec)
     min_time_constant: float = 0.005
     chunk_size: int = 250
+    parameter_set_limit: int = PARAMETER_SET_LIMIT
     source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -1039,7 +1060,22 @@ class StudySpec:
             amplification=_real("study.amplification", self.amplification, positive=True),
             min_time_constant=limit,
             chunk_size=_integer("execution.chunk_size", self.chunk_size, 1),
+            parameter_set_limit=_integer(
+                "execution.parameter_set_limit", self.parameter_set_limit, 1
+            ),
         )
+        n = self.parameter_sets
+        if n > self.parameter_set_limit:
+            hours = n * CPU_SECONDS_PER_SET / (os.cpu_count() or 1) / 3600.0
+            raise _fail(
+                "execution.parameter_set_limit",
+                f"the study has {n:,} parameter sets ({self.configurations.count} "
+                f"configurations × {len(axes)} axes × {self._sets_per_grid:,} sets of the "
+                f"structures' grids × {self.refinement.levels + 1} levels), above the limit of "
+                f"{self.parameter_set_limit:,}: about {hours:.3g} h on the {os.cpu_count()} "
+                f"cores of this machine at {1e3 * CPU_SECONDS_PER_SET:.3g} ms of one core per "
+                f"set; set [execution] parameter_set_limit = {n} if that is intended",
+            )
 
     # -- reading and writing --------------------------------------------------------------
 
@@ -1142,7 +1178,10 @@ class StudySpec:
             "cost": self.cost.to_dict(),
             "margin": self.margin.to_dict(),
             "hardware": {"min_time_constant": self.min_time_constant},
-            "execution": {"chunk_size": self.chunk_size},
+            "execution": {
+                "chunk_size": self.chunk_size,
+                "parameter_set_limit": self.parameter_set_limit,
+            },
         }
 
     def to_toml(self) -> str:
@@ -1165,10 +1204,27 @@ class StudySpec:
         """
         data = self.to_dict()
         data["study"].pop("description")
+        data["execution"].pop("parameter_set_limit")
         text = json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
         return hashlib.sha256(text.encode("ascii")).hexdigest()
 
     # -- derived --------------------------------------------------------------------------
+
+    @property
+    def _sets_per_grid(self) -> int:
+        return sum(math.prod(s.shape) for s in self.structures)
+
+    @property
+    def parameter_sets(self) -> int:
+        """The most parameter sets the study evaluates: configurations × axes × the sets of
+        every structure's grid × levels (a refinement level has as many points as level 0 and
+        is skipped where nothing is admissible)."""
+        return (
+            self.configurations.count
+            * len(self.axes)
+            * self._sets_per_grid
+            * (self.refinement.levels + 1)
+        )
 
     @property
     def cost_omega(self) -> NDArray:

@@ -12,11 +12,13 @@ Every file is written to a temporary name in its folder and renamed into place
 of a killed run is removed when the store is opened again. The manifest binds the store to one
 specification: opening it with another raises :class:`~compliant.errors.StudyStoreError`.
 
-Each unit file carries the SHA-256 of its key and of every array it holds (name, dtype, shape
-and bytes), computed when it is written. :meth:`ResultsStore.load` recomputes it, so a file
-that was truncated, emptied, overwritten or edited after it was written is refused with
-:class:`~compliant.errors.CorruptUnitError` (and :func:`~compliant.study.run_study` computes
-the unit again) instead of being used.
+Each unit file carries two SHA-256 checksums computed when it is written: one of its key and
+of every array it holds (name, dtype, shape and bytes: the content), stored as an array, and
+one of every byte of the archive, stored as the zip comment (which ``numpy.load`` ignores, so a
+unit stays an ordinary ``.npz`` file). :meth:`ResultsStore.load` checks both, so a file that
+was truncated, emptied, overwritten, had any byte changed or its arrays rewritten after it was
+written is refused with :class:`~compliant.errors.CorruptUnitError` (and
+:func:`~compliant.study.run_study` computes the unit again) instead of being used.
 """
 
 from __future__ import annotations
@@ -47,6 +49,12 @@ STORE_FORMAT = 2
 _MANIFEST = "manifest.json"
 _PARAMETER = "parameter:"
 _CHECKSUM = "checksum:sha256"
+#: The zip comment of a unit file: this prefix and the hex SHA-256 of the archive written
+#: with an empty comment.
+_FILE_CHECKSUM = b"compliant-sha256:"
+_COMMENT_SIZE = len(_FILE_CHECKSUM) + 64
+#: End-of-central-directory signature; the record is 22 bytes, its last 2 the comment length.
+_EOCD = b"PK\x05\x06"
 #: File descriptors of the locks this process holds (see :func:`_drop_inherited_locks`).
 _HELD_LOCKS: set[int] = set()
 
@@ -322,7 +330,10 @@ class ResultsStore:
         """
         arrays = {**results, **{_PARAMETER + k: v for k, v in unit.parameters.items()}}
         arrays[_CHECKSUM] = np.array(unit_checksum(unit.key, arrays))
-        atomic_write(self.unit_path(unit), lambda f: np.savez(f, **arrays))
+        buffer = io.BytesIO()
+        np.savez(buffer, **arrays)
+        data = _with_file_checksum(buffer.getvalue())
+        atomic_write(self.unit_path(unit), lambda f: f.write(data))
 
     def load(self, unit: Unit) -> dict[str, NDArray]:
         """The results of a finished unit, after checking its file.
@@ -335,9 +346,10 @@ class ResultsStore:
         Raises
         ------
         CorruptUnitError
-            If the file is empty, is not a readable ``.npz`` archive (truncated, bytes changed
-            or replaced), has no checksum, its checksum does not match its content, or it
-            holds other parameter sets than planned.
+            If the file is empty, is not an ``.npz`` archive of a unit, does not match its
+            file checksum (truncated, a byte changed), does not read, has no content checksum
+            or does not match it (its arrays rewritten), or holds other parameter sets than
+            planned.
         """
         path = self.unit_path(unit)
         arrays = _read_unit(path, unit.key)
@@ -365,21 +377,43 @@ class ResultsStore:
         return aside
 
 
+def _with_file_checksum(data: bytes) -> bytes:
+    """An archive written with an empty zip comment, with its SHA-256 as the comment."""
+    if data[-22:-18] != _EOCD or data[-2:] != b"\x00\x00":
+        raise RuntimeError("numpy.savez wrote an archive that does not end with an empty comment")
+    digest = hashlib.sha256(data).hexdigest().encode("ascii")
+    return data[:-2] + _COMMENT_SIZE.to_bytes(2, "little") + _FILE_CHECKSUM + digest
+
+
 def _read_unit(path: Path, key: str) -> dict[str, NDArray]:
-    """Every array of a unit file, or :class:`CorruptUnitError` saying why it does not read."""
+    """Every array of a unit file, or :class:`CorruptUnitError` saying why it cannot be used."""
     try:
-        size = path.stat().st_size
+        data = path.read_bytes()
     except OSError as err:
-        raise CorruptUnitError(key, f"{path.name} cannot be opened: {err.strerror}") from None
+        raise CorruptUnitError(key, f"{path.name} cannot be read: {err.strerror}") from None
+    size = len(data)
     if size == 0:
         raise CorruptUnitError(key, f"{path.name} is empty (0 bytes)")
-    with open(path, "rb") as f:
-        magic = f.read(4)
-    if magic != b"PK\x03\x04":
+    if not data.startswith(b"PK\x03\x04"):
         raise CorruptUnitError(key, f"{path.name} is not an .npz archive ({size} bytes)")
+    comment = data[-_COMMENT_SIZE:]
+    if (
+        size < _COMMENT_SIZE + 22
+        or not comment.startswith(_FILE_CHECKSUM)
+        or data[-_COMMENT_SIZE - 2 : -_COMMENT_SIZE] != _COMMENT_SIZE.to_bytes(2, "little")
+    ):
+        raise CorruptUnitError(
+            key,
+            f"{path.name} has no file checksum at its end (truncated or rewritten; {size} bytes)",
+        )
+    original = data[: -_COMMENT_SIZE - 2] + b"\x00\x00"
+    if hashlib.sha256(original).hexdigest().encode("ascii") != comment[len(_FILE_CHECKSUM) :]:
+        raise CorruptUnitError(
+            key, f"{path.name} does not match its file checksum (a byte changed; {size} bytes)"
+        )
     try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            return {k: archive[k] for k in archive.files}
     except Exception as err:  # a damaged archive fails in zipfile, zlib or numpy's header
         detail = str(err) or type(err).__name__
         raise CorruptUnitError(

@@ -25,6 +25,7 @@ from compliant.study import (
     StudyResults,
     StudySpec,
     controller_comparison,
+    evaluated_time_constant,
     fit_gain_schedule,
     grid_edges,
     ranking_statement,
@@ -338,6 +339,47 @@ def test_the_gain_schedule_is_fitted_saved_and_verified(reference, tmp_path):
     check = verify_gain_schedule(schedule, run.results.spec, configs)
     assert check.names == ("fig_2_13", "fig_2_13|stiff", "stiff")
     assert check.stable[0] and check.stable[2]  # the optima themselves are verified
+
+
+def test_the_scheduled_time_constant_is_one_the_study_evaluated_everywhere(reference):
+    run, _ = reference
+    rows = run.results.optimum.query("structure == 'admittance'")
+    taus = rows.time_constant.to_numpy()
+    grid = run.results.spec.structure("admittance").grids["time_constant"]
+    tau = fit_gain_schedule(run.results, axis="z").time_constant
+    if np.all(taus == taus[0]):
+        assert tau == taus[0]
+    else:  # the level-0 value nearest the optima's median in log scale
+        values = grid.values()
+        assert tau in values
+        centre = np.median(np.log10(taus))
+        assert np.all(np.abs(np.log10(tau) - centre) <= np.abs(np.log10(values) - centre))
+    assert evaluated_time_constant(grid, [0.02, 0.02]) == 0.02
+    # Two optima that differ: their arithmetic median is evaluated nowhere.
+    picked = evaluated_time_constant(grid, [0.115, 0.0138])
+    assert picked in grid.values() and picked != pytest.approx(0.0644, rel=0.05)
+
+
+def test_the_schedule_command_writes_a_verified_schedule(reference, tmp_path, capsys):
+    run, _ = reference
+    out = tmp_path / "schedule"
+    assert main(["study", "schedule", str(run.store), "--out", str(out)]) == 0
+    written = capsys.readouterr()
+    assert "back-off" in written.err
+    for name in ("schedule.json", "admittance_z_compliance.png", "summary.md"):
+        assert (out / name).is_file() and str(out / name) in written.out
+    loaded = GainSchedule.load(out / "schedule.json")
+    expected = verify_gain_schedule(
+        fit_gain_schedule(run.results, axis="z"),
+        run.results.spec,
+        ResultsStore.open(run.store).configurations,
+    )
+    assert loaded == expected.verified
+    text = (out / "summary.md").read_text()
+    assert text.startswith("# Gain schedule of study 'tiny'")
+    assert "| fig_2_13\\|stiff |" in text and "- `admittance_z_compliance.png`" in text
+    assert main(["study", "schedule", str(tmp_path), "--out", str(out)]) == 2
+    assert "not a study results store" in capsys.readouterr().err
 
 
 def test_a_schedule_that_is_too_high_is_backed_off(reference):

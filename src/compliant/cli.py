@@ -2,7 +2,8 @@
 
 ``compliant reproduce NAME --out DIR`` writes a seed's reproduction;
 ``compliant study run SPEC.toml --out DIR [--scheduler ADDRESS | --workers N]`` runs (or
-resumes) an optimization study and ``compliant study show DIR`` prints its optima;
+resumes) an optimization study, ``compliant study show DIR`` prints its optima and
+``compliant study schedule DIR --out OUT`` fits and verifies its gain schedule;
 ``compliant report --out DIR`` writes the HTML report of everything in DIR. Every error is
 one line on standard error with a non-zero exit code.
 """
@@ -120,6 +121,26 @@ def _parser() -> argparse.ArgumentParser:
     )
     show = actions.add_parser("show", help="print the optimum table of a finished study")
     show.add_argument("out", type=Path, help="results directory of the study")
+    schedule = actions.add_parser(
+        "schedule",
+        help="fit and verify the gain schedule of a finished study (§2.6.1, Fig. 2.14)",
+        description="Fit the optimal admittance gain linearly against the compliance, verify "
+        "the scheduled regulator with the certified margin at every configuration and between "
+        "them (backing the gain off where needed), and write schedule.json, its figure and "
+        "summary.md into DIR.",
+    )
+    schedule.add_argument("store", type=Path, help="results directory of the study")
+    schedule.add_argument("--out", type=Path, required=True, help="output directory")
+    schedule.add_argument(
+        "--structure", default="admittance", help="the admittance structure (default: admittance)"
+    )
+    schedule.add_argument("--axis", default="z", choices=("x", "y", "z"), help="default: z")
+    schedule.add_argument(
+        "--schedule-time-constant",
+        action="store_true",
+        help="fit m_v/c_v linearly in the compliance too (default: one value the study "
+        "evaluated at every configuration)",
+    )
     return parser
 
 
@@ -138,6 +159,33 @@ def _study_run(spec_path: Path, out: Path, scheduler: str | None, workers: int |
 
     for path in write_study_summary(run.results, Path(run.store) / "summary"):
         print(path)
+
+
+def _study_schedule(
+    store: Path, out: Path, structure: str, axis: str, schedule_time_constant: bool
+) -> None:
+    from compliant.study import (
+        ResultsStore,
+        StudyResults,
+        fit_gain_schedule,
+        verify_gain_schedule,
+    )
+    from compliant.study.summary import write_schedule_summary
+
+    results = StudyResults.load(store)
+    schedule = fit_gain_schedule(
+        results, structure=structure, axis=axis, schedule_time_constant=schedule_time_constant
+    )
+    check = verify_gain_schedule(schedule, results.spec, ResultsStore.open(store).configurations)
+    for path in write_schedule_summary(check, results, out, structure=structure):
+        print(path)
+    verified = check.verified
+    print(
+        f"schedule of {len(check.names)} checked configurations, back-off {check.backoff:g}, "
+        f"m_v/c_v = {verified.time_constant:.4g} s, valid for compliance in "
+        f"[{verified.compliance_range[0]:.4g}, {verified.compliance_range[1]:.4g}] m/N",
+        file=sys.stderr,
+    )
 
 
 def _study_show(out: Path) -> None:
@@ -223,6 +271,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(write_report(args.out))
         elif args.action == "run":
             _study_run(args.spec, args.out, args.scheduler, args.workers)
+        elif args.action == "schedule":
+            _study_schedule(
+                args.store, args.out, args.structure, args.axis, args.schedule_time_constant
+            )
         else:
             _study_show(args.out)
     except (CompliantError, ConnectionError) as err:

@@ -22,7 +22,7 @@ from compliant.errors import ReportInputError
 __all__ = ["SECTION_ORDER", "write_report"]
 
 #: Folders reported first, in this order; any other folder with a ``summary.md`` follows.
-SECTION_ORDER = ("kazerooni", "amplification", "study", "simulation")
+SECTION_ORDER = ("kazerooni", "amplification", "study", "schedule", "simulation")
 
 #: A Markdown list item naming a figure of the folder, replaced by the embedded figure.
 _FIGURE_ITEM = re.compile(r"^- `([^`/]+\.png)`\s*$", re.MULTILINE)

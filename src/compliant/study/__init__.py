@@ -24,6 +24,7 @@ from compliant.study.results import StudyResults, assemble
 from compliant.study.schedule import (
     GainSchedule,
     ScheduleCheck,
+    evaluated_time_constant,
     fit_gain_schedule,
     verify_gain_schedule,
 )
@@ -79,6 +80,7 @@ __all__ = [
     "controller_comparison",
     "dataset_block",
     "evaluate_unit",
+    "evaluated_time_constant",
     "fit_gain_schedule",
     "grid_edges",
     "level_zero_grids",

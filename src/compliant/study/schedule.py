@@ -35,7 +35,7 @@ from compliant.errors import (
 from compliant.robots import ElasticJointRobot
 from compliant.robust import robust_stability_margin
 from compliant.study.results import StudyResults
-from compliant.study.spec import TRANSLATIONAL_AXES, RobotSpec, StudySpec
+from compliant.study.spec import TRANSLATIONAL_AXES, ParameterGrid, RobotSpec, StudySpec
 from compliant.study.store import atomic_write
 from compliant.twoport import TwoPort
 
@@ -43,6 +43,7 @@ __all__ = [
     "SCHEDULE_FORMAT",
     "GainSchedule",
     "ScheduleCheck",
+    "evaluated_time_constant",
     "fit_gain_schedule",
     "verify_gain_schedule",
 ]
@@ -350,9 +351,10 @@ def fit_gain_schedule(
     -------
     GainSchedule
         Least-squares line through (compliance, optimal gain) of every configuration with an
-        optimum; the time constant is the optimal m_v/c_v common to all of them, or their
-        median when they differ (or its own line with ``schedule_time_constant``), never below
-        the study's hardware limit; the range of validity is the fitted compliances' span.
+        optimum; the time constant is :func:`evaluated_time_constant` of the optima (one that
+        the study evaluated at every configuration), or its own line with
+        ``schedule_time_constant``, never below the study's hardware limit; the range of
+        validity is the fitted compliances' span.
 
     Raises
     ------
@@ -387,7 +389,7 @@ def fit_gain_schedule(
     if schedule_time_constant:
         tau_slope, tau = (float(x) for x in np.polyfit(c, taus, 1))
     else:
-        tau = float(taus[0]) if np.all(taus == taus[0]) else float(np.median(taus))
+        tau = evaluated_time_constant(spec.structure(structure).grids["time_constant"], taus)
     return GainSchedule(
         robot=spec.robot,
         axis=axis,
@@ -402,6 +404,35 @@ def fit_gain_schedule(
         fit_gain=tuple(float(x) for x in g),
         fit_configurations=tuple(str(x) for x in rows.configuration),
     )
+
+
+def evaluated_time_constant(grid: ParameterGrid, optima: ArrayLike) -> float:
+    """The constant m_v/c_v of a schedule: a value the study evaluated at every configuration.
+
+    The optimal m_v/c_v common to every configuration when they agree; otherwise the value of
+    the level-0 grid (evaluated at every configuration) nearest, in the grid's scale, to the
+    median of the optima in that scale. The median of two differing optima would be a value
+    evaluated nowhere. The schedule is verified at the configurations either way
+    (:func:`verify_gain_schedule`).
+
+    Parameters
+    ----------
+    grid : ParameterGrid
+        The structure's ``time_constant`` grid (s).
+    optima : array_like
+        The optimal m_v/c_v of each configuration (s).
+
+    Returns
+    -------
+    float
+        m_v/c_v (s).
+    """
+    taus = np.asarray(optima, dtype=float)
+    if np.all(taus == taus[0]):
+        return float(taus[0])
+    values = grid.values()
+    centre = np.median(grid.forward(taus))
+    return float(values[np.argmin(np.abs(grid.forward(values) - centre))])
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from compliant.controllers import PI, Admittance, LeadLag, Regulator
 from compliant.errors import FrameNotFoundError, ParameterError, StudySpecError, URDFParseError
@@ -278,7 +278,14 @@ class ParameterGrid:
             raise _fail("points", f"min = max = {lo!r} holds one value, got points = {points}")
         _set(self, min=lo, max=hi, points=points, scale=scale)
 
-    def _forward(self, x: NDArray | float) -> NDArray:
+    def forward(self, x: ArrayLike) -> NDArray:
+        """Values in the grid's scale: log₁₀ on a log grid, as they are on a linear one.
+
+        Parameters
+        ----------
+        x : array_like
+            Parameter values, in the parameter's unit.
+        """
         return np.log10(x) if self.scale == "log" else np.asarray(x, dtype=float)
 
     def _inverse(self, u: NDArray) -> NDArray:
@@ -288,7 +295,7 @@ class ParameterGrid:
         """The parameter values, shape (points,), increasing."""
         if self.points == 1:
             return np.array([self.min])
-        u = np.linspace(self._forward(self.min), self._forward(self.max), self.points)
+        u = np.linspace(self.forward(self.min), self.forward(self.max), self.points)
         out = self._inverse(u)
         out[0], out[-1] = self.min, self.max
         return out
@@ -312,9 +319,9 @@ class ParameterGrid:
         """
         if self.points == 1:
             return self.values()
-        lo, hi = float(self._forward(self.min)), float(self._forward(self.max))
+        lo, hi = float(self.forward(self.min)), float(self.forward(self.max))
         half = 0.5 * (hi - lo) / factor
-        c = float(np.clip(self._forward(center), lo + half, hi - half))
+        c = float(np.clip(self.forward(center), lo + half, hi - half))
         out = self._inverse(np.linspace(c - half, c + half, self.points))
         return np.clip(out, self.min, self.max)
 

@@ -3,7 +3,8 @@
 The summary claims only what the study computed: the optimum of every configuration, axis and
 structure over its verified complementary-stable sets, the controller comparison at the first
 configuration next to the seed's Table 2.1 (seed 000), and the map figures of every
-two-parameter structure there.
+two-parameter structure there. :func:`write_schedule_summary` does the same for a verified gain
+schedule (§2.6.1, Fig. 2.14).
 """
 
 from __future__ import annotations
@@ -14,10 +15,11 @@ import numpy as np
 import pandas as pd
 
 from compliant.study.comparison import controller_comparison, grid_edges, ranking_statement
-from compliant.study.figures import map_figures
+from compliant.study.figures import compliance_figure, map_figures
 from compliant.study.results import StudyResults
+from compliant.study.schedule import ScheduleCheck
 
-__all__ = ["write_study_summary"]
+__all__ = ["write_schedule_summary", "write_study_summary"]
 
 
 def _markdown(table: pd.DataFrame) -> list[str]:
@@ -30,7 +32,7 @@ def _markdown(table: pd.DataFrame) -> list[str]:
             if isinstance(v, float | np.floating):
                 cells.append("—" if np.isnan(v) else f"{v:.4g}")
             else:
-                cells.append(str(v))
+                cells.append(str(v).replace("|", "\\|"))
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -69,9 +71,15 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
         f"{len(spec.structures)} structures; margin search: {search}"
         + ("" if search == "certified" else " (grid-limited: NOT certified between frequencies)")
         + f"; normalization {spec.cost.normalization!r}, weights w = {list(spec.cost.weights)}. "
-        "An optimum is taken over the parameter sets that are verified complementary stable "
-        "(nominally stable, certified search closed, certified lower bound of the margin ≥ 1) "
-        "and whose weighted costs are defined.",
+        + (
+            "An optimum is taken over the parameter sets that are verified complementary stable "
+            "(nominally stable, certified search closed over all frequencies (0, ∞), certified "
+            "lower bound of the margin ≥ 1) and whose weighted costs are defined."
+            if search == "certified"
+            else "An optimum is taken over the parameter sets whose margin lower bound is ≥ 1 "
+            "on the searched frequencies and whose weighted costs are defined: stable on that "
+            "grid only, not a verdict of complementary stability."
+        ),
         "",
         "## Optimum per configuration, axis and structure",
         "",
@@ -113,6 +121,92 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
             figures += map_figures(results, out, configuration=first, structure=s.name, axis=axis)
     written += figures
     lines += ["", "## Figures", "", *(f"- `{f.name}`" for f in figures)]
+    summary = out / "summary.md"
+    summary.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return [*written, summary]
+
+
+def write_schedule_summary(
+    check: ScheduleCheck,
+    results: StudyResults,
+    out_dir: str | Path,
+    *,
+    structure: str = "admittance",
+) -> list[Path]:
+    """Write a verified gain schedule: ``schedule.json``, its Fig. 2.14 analogue and
+    ``summary.md`` with the fit and the check at every configuration.
+
+    Parameters
+    ----------
+    check : ScheduleCheck
+        From :func:`~compliant.study.verify_gain_schedule`; its ``verified`` schedule is
+        written.
+    results : StudyResults
+        The study the schedule was fitted to.
+    out_dir : str or Path
+        Folder for the files (created if missing).
+    structure : str
+        The admittance structure the schedule was fitted to.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    verified = check.verified
+    written = [verified.save(out / "schedule.json")]
+    figure = compliance_figure(
+        results, out, structure=structure, axis=verified.axis, schedule=verified
+    )
+    written.append(figure)
+    table = pd.DataFrame(
+        {
+            "configuration": check.names,
+            "compliance (m/N)": check.compliance,
+            "gain (m/(N·s))": check.gain,
+            "time constant (s)": check.time_constant,
+            "margin": check.margin,
+            "margin_lower": check.margin_lower,
+            "complementary stable": np.where(check.stable, "yes", "NO"),
+            "largest stable factor": check.required,
+        }
+    )
+    lo, hi = verified.compliance_range
+    backoff = (
+        "no back-off was needed: the schedule as fitted is complementary stable everywhere it "
+        "was checked"
+        if check.backoff == 1.0
+        else f"the gain is backed off by the factor {check.backoff:g}, the smallest that makes "
+        "every checked configuration complementary stable"
+    )
+    tau = (
+        f"m_v/c_v = {verified.time_constant:.4g} s, constant (evaluated by the study at every "
+        "configuration)"
+        if verified.time_constant_slope == 0
+        else f"m_v/c_v = {verified.time_constant:.4g} s "
+        f"{'−' if verified.time_constant_slope < 0 else '+'} "
+        f"{abs(verified.time_constant_slope):.4g} s·N/m × C"
+    )
+    lines = [
+        f"# Gain schedule of study {results.spec.name!r} (§2.6.1, Fig. 2.14 analogue)",
+        "",
+        f"β_o/c_v = {verified.backoff:g} × ({verified.intercept:.6g} "
+        f"{'−' if verified.slope < 0 else '+'} {abs(verified.slope):.6g} C) m/(N·s), "
+        f"with C the Cartesian compliance along {verified.axis} (m/N, eq. 2.36, K_θ = I), "
+        f"fitted to {len(verified.fit_configurations)} optima (R² = {verified.r_squared:.4f}); "
+        f"{tau}; valid for C in [{lo:.6g}, {hi:.6g}] m/N.",
+        "",
+        f"Verified with the certified margin (eq. 2.11, all frequencies) at each configuration "
+        f"of the study and halfway (in joint space) between successive ones: {backoff}.",
+        "",
+        *_markdown(table),
+        "",
+        "## Figures",
+        "",
+        f"- `{figure.name}`",
+    ]
     summary = out / "summary.md"
     summary.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return [*written, summary]

@@ -6,7 +6,7 @@ VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PYTEST_ARGS ?=
 # Lint only the source trees that exist (bench/ may be absent in a fresh clone).
-LINT_PATHS := $(wildcard src tests bench)
+LINT_PATHS := $(wildcard src tests bench docs/regenerate.py)
 
 .PHONY: venv test demo lint docs bench clean
 

@@ -3,6 +3,8 @@ site_description: Design and verification of interaction controllers for robot m
 repo_url: ""
 strict: true
 docs_dir: docs
+exclude_docs: |
+  regenerate.py
 site_dir: site
 theme:
   name: material

@@ -1,0 +1,92 @@
+"""Regenerate the study numbers that docs/study.md quotes, from the present code.
+
+    .venv/bin/python docs/regenerate.py            # run (or resume) the studies, rewrite the blocks
+    .venv/bin/python docs/regenerate.py --check    # exit 1 if a block differs from what it writes
+
+Each quoted block of docs/study.md sits between ``<!-- numbers: NAME -->`` and
+``<!-- end numbers -->`` and is written here from a study run by ``compliant.study`` into
+``out/docs/NAME`` (a results store: a rerun reuses its finished units, and a store of another
+code version or specification is refused, so remove it after changing the code). Nothing in a
+block is typed by hand.
+
+- ``table_2_1``: ``studies/table_2_1.toml`` (the reference pose, z axis, the three structures
+  normalized across, one refinement level): the ranking, each structure's optimum and its
+  normalized criteria, next to the seed's Table 2.1, and the ITAE definition used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from compliant.study import StudySpec, controller_comparison, ranking_statement, run_study
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "study.md"
+BLOCK = re.compile(r"(<!-- numbers: (\w+) -->\n)(.*?)(<!-- end numbers -->)", re.DOTALL)
+
+
+def table_2_1() -> str:
+    """The Table 2.1 block: run the study, compare the structures at the reference pose."""
+    spec = StudySpec.from_toml(ROOT / "studies" / "table_2_1.toml")
+    run = run_study(spec, ROOT / "out" / "docs" / "table_2_1", progress=sys.stderr)
+    configuration = run.results.optimum["configuration"].iloc[0]
+    table = controller_comparison(run.results, configuration, "z", spec.cost.weights)
+    units = {s.name: s.kind.units for s in spec.structures}
+    lines = [
+        f"Computed from `studies/table_2_1.toml` ({configuration}, z axis, w = "
+        f"{list(spec.cost.weights)}, normalized across the structures, "
+        f"{spec.refinement.levels} refinement level, certified margins; C_I against the "
+        f"{spec.cost.itae_reference} of the step response):",
+        "",
+        "| structure | global cost | seed | optimum | C̄_β | C̄_T | C̄_I | C_β | C_T (m/(N·s)) "
+        "| C_I (m·s/N) | margin |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, row in table.iterrows():
+        names = list(spec.structure(name).grids)
+        if not np.isfinite(row.global_cost):
+            lines.append(f"| {name} | not ranked | {row.seed_global:.4g} | | | | | | | | |")
+            continue
+        params = ", ".join(f"{n} = {row[n]:.4g} {units[name][n]}" for n in names)
+        lines.append(
+            f"| {name} | {row.global_cost:.4g} | {row.seed_global:.4g} | {params} | "
+            f"{row.C_beta_norm:.3g} | {row.C_T_norm:.3g} | {row.C_I_norm:.3g} | "
+            f"{row.C_beta:.4g} | {row.C_T:.4g} | {row.C_I:.4g} | {row.margin:.4g} |"
+        )
+    lines += ["", *ranking_statement(table)]
+    return "\n".join(lines) + "\n"
+
+
+WRITERS = {"table_2_1": table_2_1}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Rewrite (or, with ``--check``, compare) every numbers block of docs/study.md."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="compare instead of writing")
+    args = parser.parse_args(argv)
+    text = PAGE.read_text(encoding="utf-8")
+    names = [m.group(2) for m in BLOCK.finditer(text)]
+    unknown = sorted(set(names) - set(WRITERS))
+    if unknown or not names:
+        print(f"{PAGE}: numbers blocks {names}, unknown {unknown}", file=sys.stderr)
+        return 2
+    blocks = {name: WRITERS[name]() for name in names}
+    new = BLOCK.sub(lambda m: m.group(1) + blocks[m.group(2)] + m.group(4), text)
+    if args.check:
+        stale = [n for n in names if blocks[n] not in text]
+        for n in stale:
+            print(f"{PAGE}: the {n!r} block differs from what the present code computes")
+        return 1 if stale else 0
+    PAGE.write_text(new, encoding="utf-8")
+    print(f"wrote {len(names)} blocks into {PAGE}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -32,6 +32,7 @@ from compliant.study import (
     run_study,
     verify_gain_schedule,
 )
+from compliant.study.results import FLAGS
 from compliant.twoport import TwoPort
 from compliant.twoport.indices import global_cost
 from tests.tiny_study import N_UNITS, TINY, assert_same_results
@@ -57,10 +58,25 @@ def test_the_datasets_are_labelled(reference, spec_path):
     assert list(ds.configuration.values) == ["fig_2_13", "stiff"]
     np.testing.assert_array_equal(ds.gain, spec.structures[0].grids["gain"].values())
     assert ds.gain.attrs["units"] == "m/(N·s)" and ds.time_constant.attrs["units"] == "s"
-    for name in ("nominal_stable", "certified", "complementary_stable"):
+    for name in FLAGS:
         assert ds[name].dtype == np.int8
         assert set(np.unique(ds[name].values)) <= {0, 1}
         assert ds[name].attrs["flag_meanings"] == "false true"
+    coded = (*FLAGS, "capped_by", "verdict")
+    for level in run.results.datasets["admittance"]:
+        for name, variable in level.data_vars.items():
+            # Every variable has units, or is a flag or code with its meanings.
+            assert "units" in variable.attrs or (
+                name in coded and "flag_meanings" in variable.attrs
+            ), name
+    assert ds.compliance.attrs["units"] == "m/N"
+    meanings = ds.verdict.attrs["flag_meanings"].split()
+    verdicts = {meanings[v] for v in np.unique(ds.verdict.values)}
+    assert verdicts <= {"complementary_stable", "not_complementary_stable", "nominally_unstable"}
+    np.testing.assert_array_equal(
+        ds.complementary_stable.values == 1,
+        ds.verdict.values == meanings.index("complementary_stable"),
+    )
     assert ds.attrs["spec_toml"] == spec_path.read_text(encoding="utf-8")
     assert ds.attrs["spec_digest"] == spec.digest
     robot = spec.robot.build()

@@ -57,7 +57,9 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     is :func:`~compliant.robust.robust_stability_margin` against ``spec.operator`` and
     ``spec.environment`` (eq. 2.11) with the study's search; C_β and C_T are eqs. 2.23–2.24 on
     ``spec.cost_omega``; C_I is the ITAE (eq. 2.25) of the step response of Y_eo over the
-    horizon τ, against its set point.
+    horizon τ, against its set point. The unit runs with one BLAS and OpenMP thread
+    (``compliant._threads``), so its results are the same bits on every executor and machine
+    load.
 
     Parameters
     ----------
@@ -67,9 +69,6 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
         The unit's configuration (rad).
     unit : Unit
         The unit.
-
-    The unit runs with one BLAS and OpenMP thread (``compliant._threads``), so its
-    results are the same bits on every executor and machine load.
 
     Returns
     -------

@@ -40,6 +40,7 @@ nav:
       - KUKA LWR 4+ model: kuka_lwr4.md
       - The bilateral two-port: twoport.md
       - Complementary stability: robust.md
+      - Classical two-port tests: classical.md
       - Optimization studies: study.md
       - Time-domain simulation: simulate.md
   - API reference:

@@ -1,17 +1,18 @@
-"""Regenerate the study numbers that docs/study.md quotes, from the present code.
+"""Regenerate the numbers the documentation quotes, from the present code.
 
-    .venv/bin/python docs/regenerate.py            # run (or resume) the studies, rewrite the blocks
+    .venv/bin/python docs/regenerate.py            # compute, rewrite the blocks
     .venv/bin/python docs/regenerate.py --check    # exit 1 if a block differs from what it writes
 
-Each quoted block of docs/study.md sits between ``<!-- numbers: NAME -->`` and
-``<!-- end numbers -->`` and is written here from a study run by ``compliant.study`` into
-``out/docs/NAME`` (a results store: a rerun reuses its finished units, and a store of another
-code version or specification is refused, so remove it after changing the code). Nothing in a
-block is typed by hand.
+Each quoted block of a page of :data:`PAGES` sits between ``<!-- numbers: NAME -->`` and
+``<!-- end numbers -->`` and is written here by library code. Nothing in a block is typed by
+hand.
 
-- ``table_2_1``: ``studies/table_2_1.toml`` (the reference pose, z axis, the three structures
-  normalized across, one refinement level): the ranking, each structure's optimum and its
-  normalized criteria, next to the seed's Table 2.1, and the ITAE definition used.
+- ``table_2_1`` (docs/study.md): ``studies/table_2_1.toml`` (the reference pose, z axis, the
+  three structures normalized across, one refinement level) run into ``out/docs/table_2_1`` (a
+  results store: a rerun reuses its finished units; remove it after changing the code): the
+  ranking, each structure's optimum and its normalized criteria, next to the seed's Table 2.1.
+- ``classical_kuka`` (docs/classical.md): the classical two-port tests against the certified
+  margin on the KUKA admittance map of the amplification reproduction.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ import numpy as np
 from compliant.study import StudySpec, controller_comparison, ranking_statement, run_study
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGE = ROOT / "docs" / "study.md"
+#: The pages that hold numbers blocks.
+PAGES = (ROOT / "docs" / "study.md", ROOT / "docs" / "classical.md")
 BLOCK = re.compile(r"(<!-- numbers: (\w+) -->\n)(.*?)(<!-- end numbers -->)", re.DOTALL)
 
 
@@ -62,30 +64,42 @@ def table_2_1() -> str:
     return "\n".join(lines) + "\n"
 
 
-WRITERS = {"table_2_1": table_2_1}
+def classical_kuka() -> str:
+    """The classical tests against the margin on the KUKA map (the amplification study)."""
+    from compliant.reproduce.amplification import GAIN_GRID, TIME_CONSTANT_GRID, amplification_study
+    from compliant.reproduce.classical import classical_lines
+
+    study = amplification_study()
+    lines = classical_lines(study.classical, GAIN_GRID, TIME_CONSTANT_GRID)
+    return "\n".join(lines[3:]) + "\n"  # without the heading
+
+
+WRITERS = {"table_2_1": table_2_1, "classical_kuka": classical_kuka}
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Rewrite (or, with ``--check``, compare) every numbers block of docs/study.md."""
+    """Rewrite (or, with ``--check``, compare) every numbers block of :data:`PAGES`."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="compare instead of writing")
     args = parser.parse_args(argv)
-    text = PAGE.read_text(encoding="utf-8")
-    names = [m.group(2) for m in BLOCK.finditer(text)]
-    unknown = sorted(set(names) - set(WRITERS))
-    if unknown or not names:
-        print(f"{PAGE}: numbers blocks {names}, unknown {unknown}", file=sys.stderr)
+    texts = {page: page.read_text(encoding="utf-8") for page in PAGES}
+    names = {page: [m.group(2) for m in BLOCK.finditer(text)] for page, text in texts.items()}
+    unknown = sorted({n for ns in names.values() for n in ns} - set(WRITERS))
+    if unknown:
+        print(f"unknown numbers blocks: {unknown}", file=sys.stderr)
         return 2
-    blocks = {name: WRITERS[name]() for name in names}
-    new = BLOCK.sub(lambda m: m.group(1) + blocks[m.group(2)] + m.group(4), text)
-    if args.check:
-        stale = [n for n in names if blocks[n] not in text]
-        for n in stale:
-            print(f"{PAGE}: the {n!r} block differs from what the present code computes")
-        return 1 if stale else 0
-    PAGE.write_text(new, encoding="utf-8")
-    print(f"wrote {len(names)} blocks into {PAGE}")
-    return 0
+    stale = []
+    for page, text in texts.items():
+        blocks = {name: WRITERS[name]() for name in names[page]}
+        if args.check:
+            stale += [f"{page}: {n}" for n in names[page] if blocks[n] not in text]
+            continue
+        new = BLOCK.sub(lambda m, b=blocks: m.group(1) + b[m.group(2)] + m.group(4), text)
+        page.write_text(new, encoding="utf-8")
+        print(f"wrote {len(blocks)} blocks into {page}")
+    for where in stale:
+        print(f"{where}: the block differs from what the present code computes")
+    return 1 if stale else 0
 
 
 if __name__ == "__main__":

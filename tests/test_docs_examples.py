@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGES = ["README.md", "docs/index.md", "docs/own_robot.md"]
+PAGES = ["README.md", "docs/index.md", "docs/own_robot.md", "docs/classical.md"]
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 BLOCK = re.compile(r"```(python|text)\n(.*?)```", re.DOTALL)
 

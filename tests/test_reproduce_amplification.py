@@ -1,5 +1,6 @@
 """Seed 000 two-port study: numbers of the report, what it claims, and the CLI output."""
 
+import itertools
 import re
 
 import numpy as np
@@ -8,6 +9,7 @@ import pytest
 import compliant.plotting.amplification as amplification_plots
 import compliant.reproduce.amplification as amplification
 from compliant.cli import main
+from compliant.controllers import Admittance
 from compliant.reproduce.amplification import (
     GAIN_GRID,
     MARGIN_CLASSES,
@@ -22,7 +24,10 @@ from compliant.reproduce.amplification import (
     mu_comparison,
     verified_complementary_stable,
 )
-from compliant.robust import RobustStabilityMargin
+from compliant.reproduce.classical import REGIONS, TESTS, classical_comparison
+from compliant.robust import RobustStabilityMargin, robust_stability_margin
+from compliant.twoport import TwoPort
+from compliant.uncertainty import UncertainImpedance
 
 
 @pytest.fixture(scope="module")
@@ -246,10 +251,14 @@ def test_cli_writes_the_amplification_report(study, tmp_path, monkeypatch):
             "cost_transparency.png",
             "cost_itae.png",
             "stability_margin.png",
+            "classical_tests.png",
             "mu_bounds.png",
             "summary.md",
         ]
     )
+    classical_labels = " | ".join(texts["classical_tests.png"])
+    for region in REGIONS:
+        assert region + " (" in classical_labels
     # Colour bars name quantity and unit; the margin map tells the classes apart.
     assert "amplification cost C_β (–)" in texts["cost_amplification.png"]
     assert "transparency cost C_T (m/(N·s))" in texts["cost_transparency.png"]
@@ -264,6 +273,8 @@ def test_cli_writes_the_amplification_report(study, tmp_path, monkeypatch):
     assert "## Sensitivity to the assumed joint parameters" in text
     assert "reduced model stable" in text
     assert "## Complementary stability, z axis" in text
+    assert "## Classical two-port tests against complementary stability" in text
+    assert f"| Llewellyn | {study.classical.counts['Llewellyn']} of 2500 |" in text
     # The μ comparison states its grid and puts the certified exact margin next to it.
     assert "Grid of the comparison: 160 log-spaced frequencies in [0.0001, 100000] rad/s" in text
     assert "certified exact margin 0.4350" in text
@@ -288,3 +299,55 @@ def test_cli_writes_the_amplification_report(study, tmp_path, monkeypatch):
         row = next(line for line in text.splitlines() if line.startswith(f"| {name} |"))
         assert f"{c.value:.4g}" in row
         assert "certified ≥" in row
+
+
+# -- classical tests against the margin (§2.1) ------------------------------------------------
+
+
+def test_the_classical_tests_are_nested_inside_the_certified_margin(study):
+    comparison = study.classical
+    accepted = [comparison.accepted[name] for name in TESTS]
+    for tighter, looser in itertools.pairwise(accepted):
+        assert not np.any(tighter & ~looser)  # passive ⇒ Llewellyn ⇒ Z-width ⇒ margin
+    assert comparison.contradictions == []
+    counts = [comparison.counts[name] for name in TESTS]
+    assert counts == sorted(counts)
+    # The seed's claim in numbers: the classical tests accept fewer regulators (§2.1).
+    assert counts[2] < counts[3] and counts[3] == int(np.sum(study.margins.complementary_stable))
+    # The regions are the most conservative accepting test.
+    for code in range(len(TESTS)):
+        earlier = np.zeros_like(accepted[0])
+        for k in range(code):
+            earlier |= accepted[k]
+        np.testing.assert_array_equal(comparison.regions == code, accepted[code] & ~earlier)
+    # Least costs, from the maps directly.
+    for name in TESTS:
+        for cost, (value, index) in comparison.best[name].items():
+            values = np.abs(study.costs[cost])[comparison.accepted[name]]
+            if values.size == 0:
+                assert index is None and np.isnan(value)
+            else:
+                assert value == np.min(values[np.isfinite(values)])
+
+
+def test_a_classical_acceptance_the_margin_rejects_is_listed_with_its_destabilizing_pair(study):
+    """A test that (wrongly) accepts every regulator: each one the margin rejects is listed,
+    with the operator and environment the margin found."""
+    from dataclasses import replace
+
+    from compliant.robust.classical import classical_tests
+
+    grid = Admittance(gain=np.array([0.005, 0.05]), time_constant=0.005)
+    tp = TwoPort.from_robot(study.robot, study.q, regulator_o=grid)
+    wall = UncertainImpedance.stiff_environment()
+    tests = classical_tests(tp, wall, axis="z")
+    margins = robust_stability_margin(tp, UncertainImpedance.human(), wall, axis="z")
+    assert list(np.asarray(margins.complementary_stable)) == [True, False]
+    lenient = replace(tests, passive=np.array([True, True]))
+    out = classical_comparison(lenient, margins, {"C_T": np.array([1.0, 2.0])})
+    assert [c["index"] for c in out.contradictions] == [(1,)]
+    listed = out.contradictions[0]
+    assert listed["test"] == "passivity" and listed["margin"] < 1
+    assert listed["verdict"] == "not complementary stable"
+    for name in ("m_o", "c_o", "k_o", "m_e", "c_e", "k_e"):
+        assert listed[name] == float(np.asarray(margins.destabilizing[name])[1])

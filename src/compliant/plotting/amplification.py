@@ -15,6 +15,7 @@ from compliant.reproduce.amplification import (
     margin_classes,
     verified_complementary_stable,
 )
+from compliant.reproduce.classical import REGIONS
 from compliant.twoport import transmitted_impedance_max, transmitted_impedance_min
 from compliant.uncertainty import UncertainImpedance
 
@@ -211,6 +212,47 @@ def _margin_map(
     return save_figure(fig, path)
 
 
+def _classical_map(
+    study: AmplificationStudy, gains: NDArray, time_constants: NDArray, path: Path
+) -> Path:
+    """The regions of the classical tests and of the certified margin on the map (§2.1)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    comparison = study.classical
+    regions = comparison.regions
+    colours = ("#08519c", "#3182bd", "#9ecae1", "#c7e9c0", "0.8")
+    fig, ax = plt.subplots(figsize=(7.4, 5.0))
+    ax.pcolormesh(
+        gains,
+        time_constants,
+        regions.T,
+        shading="auto",
+        cmap=ListedColormap(list(colours)),
+        vmin=-0.5,
+        vmax=len(colours) - 0.5,
+    )
+    bad = [c["index"] for c in comparison.contradictions]
+    if bad:
+        i, j = np.array(bad).T
+        ax.plot(gains[i], time_constants[j], "rx", ms=5, label="classical test accepts, κ* < 1")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("β_o/c_v (m/(N·s))")
+    ax.set_ylabel("m_v/c_v (s)")
+    lo, hi = comparison.band
+    ax.set_title(
+        f"Classical tests (on [{lo:.3g}, {hi:.3g}] rad/s) and the certified margin, z", fontsize=10
+    )
+    handles = [
+        Patch(color=c, label=f"{label} ({np.sum(regions == k)})")
+        for k, (c, label) in enumerate(zip(colours, REGIONS, strict=True))
+    ]
+    ax.legend(handles=handles, fontsize=7, loc="lower left", framealpha=0.9)
+    return save_figure(fig, path)
+
+
 def _mu_curve(study: AmplificationStudy, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
@@ -302,5 +344,6 @@ def amplification_figures(
             for name, title, file in maps
         ),
         _margin_map(study, gains, time_constants, out / "stability_margin.png"),
+        _classical_map(study, gains, time_constants, out / "classical_tests.png"),
         _mu_curve(study, out / "mu_bounds.png"),
     ]

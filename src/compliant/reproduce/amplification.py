@@ -23,9 +23,15 @@ from numpy.typing import NDArray
 from compliant.controllers import Admittance
 from compliant.errors import GridLimitedWarning
 from compliant.progress import Stages
+from compliant.reproduce.classical import (
+    ClassicalComparison,
+    classical_comparison,
+    classical_lines,
+)
 from compliant.robots import KUKA_LWR4_POSES, ElasticJointRobot, kuka_lwr4, kuka_lwr4_trajectory
 from compliant.robots.kuka_lwr4 import load_kuka_lwr4_data
 from compliant.robust import RobustStabilityMargin, robust_stability_margin
+from compliant.robust.classical import classical_tests
 from compliant.robust.margin import extended_grid
 from compliant.twoport import (
     DEFAULT_OMEGA,
@@ -220,6 +226,8 @@ class AmplificationStudy:
         Points of the margin map per class of :data:`MARGIN_CLASSES`.
     capped_lower_bounds : dict of float to int
         Certified lower bounds (rounded to 4 digits) of the points at the mass cap → count.
+    classical : ClassicalComparison
+        Passivity, Llewellyn and the Z-width test against the margin on the map (§2.1).
     """
 
     robot: ElasticJointRobot
@@ -246,6 +254,7 @@ class AmplificationStudy:
     transmitted_impedance_range: tuple[NDArray, NDArray]
     margin_class_counts: dict[str, int]
     capped_lower_bounds: dict[float, int]
+    classical: ClassicalComparison
 
 
 def verified_complementary_stable(margins: RobustStabilityMargin) -> NDArray:
@@ -464,10 +473,9 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
     grid = Admittance(gain=GAIN_GRID[:, None], time_constant=TIME_CONSTANT_GRID[None, :])
     reference = TwoPort.from_robot(robot, q, regulator_o=REFERENCE_REGULATOR)
     human, wall = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
+    grid_twoport = TwoPort.from_robot(robot, q, regulator_o=grid)
     t0 = time.perf_counter()
-    margins = robust_stability_margin(
-        TwoPort.from_robot(robot, q, regulator_o=grid), human, wall, omega=w, axis="z"
-    )
+    margins = robust_stability_margin(grid_twoport, human, wall, omega=w, axis="z")
     margin_seconds = time.perf_counter() - t0
     example = TwoPort.from_robot(robot, q, regulator_o=MU_EXAMPLE_REGULATOR)
     with warnings.catch_warnings():
@@ -497,6 +505,9 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
     }
     physical, seed = responses(), responses(variant="seed")
     costs = _costs_at(robot, q, grid)
+    classical = classical_comparison(
+        classical_tests(grid_twoport, wall, omega=w, axis="z"), margins, costs
+    )
     classes = margin_classes(margins)
     at_cap = np.asarray(margins.capped_by) == "mass"
     capped = np.unique(
@@ -532,6 +543,7 @@ def amplification_study(pose: str = "fig_2_13") -> AmplificationStudy:
             name: int(np.sum(classes == k)) for k, name in enumerate(MARGIN_CLASSES)
         },
         capped_lower_bounds={float(b): int(c) for b, c in zip(*capped, strict=True)},
+        classical=classical,
     )
 
 
@@ -716,6 +728,7 @@ def _summary(study: AmplificationStudy, figures: list[Path]) -> str:
         f"- exact margin map computed in {study.margin_seconds:.2f} s in this run",
     ]
     lines += _mu_lines(study)
+    lines += classical_lines(study.classical, GAIN_GRID, TIME_CONSTANT_GRID)
     lines += ["", "## Figures", ""] + [f"- `{f.name}`" for f in figures]
     return "\n".join(lines) + "\n"
 

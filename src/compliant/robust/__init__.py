@@ -1,5 +1,6 @@
 """Exact and μ-based robust (complementary) stability margins (seed 000, §2.4, app. 2.9.2)."""
 
+from compliant.robust.classical import ClassicalTests, classical_tests
 from compliant.robust.exact import Rectangle, zero_in_rectangles, zero_witness
 from compliant.robust.margin import complementary_stability, robust_stability_margin
 from compliant.robust.nominal import nominal_stability
@@ -7,9 +8,11 @@ from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, ma
 
 __all__ = [
     "CappedBy",
+    "ClassicalTests",
     "Rectangle",
     "RobustStabilityMargin",
     "Verdict",
+    "classical_tests",
     "complementary_stability",
     "margin_verdict",
     "nominal_stability",

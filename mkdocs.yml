@@ -42,6 +42,7 @@ nav:
       - Complementary stability: robust.md
       - Classical two-port tests: classical.md
       - Optimization studies: study.md
+      - Running the schedule on a robot: controller.md
       - Time-domain simulation: simulate.md
   - API reference:
       - Overview: api/index.md

@@ -3,7 +3,8 @@
 ``compliant reproduce NAME --out DIR`` writes a seed's reproduction;
 ``compliant study run SPEC.toml --out DIR [--scheduler ADDRESS | --workers N]`` runs (or
 resumes) an optimization study, ``compliant study show DIR`` prints its optima and
-``compliant study schedule DIR --out OUT`` fits and verifies its gain schedule;
+``compliant study schedule DIR --out OUT`` fits and verifies its gain schedule, and
+``compliant study export SCHEDULE.json --format ros2|c --out OUT`` writes it for a controller;
 ``compliant report --out DIR`` writes the HTML report of everything in DIR. Every error is
 one line on standard error with a non-zero exit code.
 """
@@ -141,6 +142,29 @@ def _parser() -> argparse.ArgumentParser:
         help="fit m_v/c_v linearly in the compliance too (default: one value the study "
         "evaluated at every configuration)",
     )
+    export = actions.add_parser(
+        "export",
+        help="write a verified gain schedule for a controller (ROS 2 parameters or C99 code)",
+        description="Write SCHEDULE.json (from `compliant study schedule`) as a ros2_control-"
+        "style YAML parameter file, or as a dependency-free C99 header and source that run "
+        "the scheduled admittance at the sample time (docs/controller.md).",
+    )
+    export.add_argument("schedule", type=Path, help="the schedule (JSON)")
+    export.add_argument("--format", required=True, choices=("ros2", "c"), dest="target")
+    export.add_argument("--out", type=Path, required=True, help="output directory")
+    export.add_argument(
+        "--sample-time",
+        type=float,
+        default=1e-3,
+        metavar="T",
+        help="controller period in s (default: 0.001, the KUKA LWR's FRI period)",
+    )
+    export.add_argument(
+        "--amplification",
+        type=float,
+        metavar="BETA",
+        help="force amplification β (default: the schedule's, from its study)",
+    )
     return parser
 
 
@@ -186,6 +210,24 @@ def _study_schedule(
         f"[{verified.compliance_range[0]:.4g}, {verified.compliance_range[1]:.4g}] m/N",
         file=sys.stderr,
     )
+
+
+def _study_export(
+    path: Path, target: str, out: Path, sample_time: float, amplification: float | None
+) -> None:
+    from compliant.study import GainSchedule
+    from compliant.study.export import export_schedule
+
+    schedule = GainSchedule.load(path)
+    for written in export_schedule(
+        schedule,
+        out,
+        target,  # type: ignore[arg-type]
+        sample_time=sample_time,
+        amplification=amplification,
+        source=path.name,
+    ):
+        print(written)
 
 
 def _study_show(out: Path) -> None:
@@ -271,6 +313,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(write_report(args.out))
         elif args.action == "run":
             _study_run(args.spec, args.out, args.scheduler, args.workers)
+        elif args.action == "export":
+            _study_export(
+                args.schedule, args.target, args.out, args.sample_time, args.amplification
+            )
         elif args.action == "schedule":
             _study_schedule(
                 args.store, args.out, args.structure, args.axis, args.schedule_time_constant

@@ -94,6 +94,10 @@ class GainSchedule:
         The (compliance, optimal β_o/c_v) points the line was fitted to.
     fit_configurations : tuple of str
         Their configuration names.
+    amplification : float, optional
+        β = β_o/β_e of the study (dimensionless, > 0): the environment regulator is
+        G_e = G_o/β (§2.5.2). Needed to run the schedule on a controller
+        (:mod:`compliant.study.export`).
 
     Raises
     ------
@@ -114,6 +118,7 @@ class GainSchedule:
     fit_compliance: tuple[float, ...] = ()
     fit_gain: tuple[float, ...] = ()
     fit_configurations: tuple[str, ...] = ()
+    amplification: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, RobotSpec):
@@ -153,6 +158,13 @@ class GainSchedule:
         object.__setattr__(self, "compliance_range", (lo, hi))
         if not (len(self.fit_compliance) == len(self.fit_gain) == len(self.fit_configurations)):
             raise ScheduleError("fit_compliance, fit_gain and fit_configurations differ in length")
+        if self.amplification is not None:
+            beta = self.amplification
+            if isinstance(beta, bool) or not isinstance(beta, int | float) or not beta > 0:
+                raise ScheduleError(f"amplification must be a number > 0, got {beta!r}")
+            if not math.isfinite(beta):
+                raise ScheduleError(f"amplification must be finite, got {beta!r}")
+            object.__setattr__(self, "amplification", float(beta))
 
     # -- use ------------------------------------------------------------------------------
 
@@ -251,6 +263,7 @@ class GainSchedule:
             "compliance_range": list(self.compliance_range),
             "r_squared": self.r_squared,
             "backoff": self.backoff,
+            "amplification": self.amplification,
             "fit": {
                 "configurations": list(self.fit_configurations),
                 "compliance": list(self.fit_compliance),
@@ -319,6 +332,7 @@ class GainSchedule:
                 fit_compliance=tuple(data["fit"]["compliance"]),
                 fit_gain=tuple(data["fit"]["gain"]),
                 fit_configurations=tuple(data["fit"]["configurations"]),
+                amplification=data.get("amplification"),
             )
         except (OSError, ValueError, KeyError, TypeError, AttributeError, StudySpecError) as err:
             if isinstance(err, ScheduleError):
@@ -403,6 +417,7 @@ def fit_gain_schedule(
         fit_compliance=tuple(float(x) for x in c),
         fit_gain=tuple(float(x) for x in g),
         fit_configurations=tuple(str(x) for x in rows.configuration),
+        amplification=spec.amplification,
     )
 
 

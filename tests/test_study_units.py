@@ -97,7 +97,7 @@ def _point_by_point(spec, robot, regulator, axis="z"):
 
 def _assert_same_margin(out, i, m):
     if m is None:
-        assert not out["nominal_stable"][i] and out["margin"][i] == 0.0
+        assert not out["nominal_stable"][i] and np.isnan(out["margin"][i])
         assert CAPPED_BY[out["capped_by"][i]] == "unstable nominal"
         return
     assert out["nominal_stable"][i] == m.nominal_stable
@@ -131,7 +131,8 @@ def test_a_chunk_that_is_all_nominally_unstable_gets_no_margin(spec):
         _unit("admittance", gain=[0.3, 0.3], time_constant=[0.05, 0.2]),
     )
     assert not out["nominal_stable"].any() and not out["certified"].any()
-    np.testing.assert_array_equal(out["margin"], [0.0, 0.0])
+    for name in ("margin", "margin_lower", "margin_upper"):  # no margin, not a margin of 0
+        assert np.all(np.isnan(out[name]))
     assert [CAPPED_BY[c] for c in out["capped_by"]] == ["unstable nominal"] * 2
     assert np.all(np.isfinite(out["C_beta"])) and np.all(np.isfinite(out["C_T"]))
 

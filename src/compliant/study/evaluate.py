@@ -75,7 +75,8 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     dict of str to ndarray, each of shape (unit.size,)
         ``nominal_stable``, ``certified`` and ``band_closed`` (bool: the verdict covers
         (0, ∞), :attr:`~compliant.robust.RobustStabilityMargin.band_closed`); ``margin``,
-        ``margin_lower`` and ``margin_upper`` (dimensionless, 0 for a nominally unstable loop);
+        ``margin_lower`` and ``margin_upper`` (dimensionless, NaN for a nominally unstable
+        loop, which has no margin);
         ``critical_frequency`` (rad/s, NaN when capped or unstable); ``capped_by`` (int8
         code into :data:`CAPPED_BY`); ``C_beta`` (–), ``C_T`` (m/(N·s)), ``C_I`` (m·s/N, ∞
         where a nominally unstable response overflows, NaN where Y_eo has no set point:
@@ -116,16 +117,21 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
         out["certified"] = np.zeros(n, dtype=bool)
         out["band_closed"] = np.zeros(n, dtype=bool)
         for name in ("margin", "margin_lower", "margin_upper"):
-            out[name] = np.zeros(n)
+            out[name] = np.full(n, np.nan)
         out["critical_frequency"] = np.full(n, np.nan)
         out["capped_by"] = np.full(n, CAPPED_BY.index("unstable nominal"), dtype=np.int8)
     else:
         out["nominal_stable"] = np.asarray(m.nominal_stable, dtype=bool).reshape(n)
         out["certified"] = np.asarray(m.certified, dtype=bool).reshape(n)
         out["band_closed"] = np.broadcast_to(np.asarray(m.band_closed, dtype=bool), n).copy()
-        out["margin"] = np.asarray(m.margin, dtype=float).reshape(n)
-        out["margin_lower"] = np.asarray(m.lower, dtype=float).reshape(n)
-        out["margin_upper"] = np.asarray(m.upper, dtype=float).reshape(n)
+        # A nominally unstable loop has no margin: NaN, never a value that reads like one.
+        stable = out["nominal_stable"]
+        for name, value in (
+            ("margin", m.margin),
+            ("margin_lower", m.lower),
+            ("margin_upper", m.upper),
+        ):
+            out[name] = np.where(stable, np.asarray(value, dtype=float).reshape(n), np.nan)
         out["critical_frequency"] = np.asarray(m.critical_frequency, dtype=float).reshape(n)
         capped = np.asarray(m.capped_by).reshape(n)
         out["capped_by"] = np.array([CAPPED_BY.index(str(c)) for c in capped], dtype=np.int8)

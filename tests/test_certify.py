@@ -305,7 +305,8 @@ def test_grid_frequencies_are_not_evaluated_twice():
     skipped. The certified brackets with and without the skip intersect, the skip never
     evaluates a known frequency, and it evaluates fewer points."""
     from compliant.robust.certify import _on_grid, certified_minimum
-    from compliant.robust.margin import _seed_intervals, extended_grid
+    from compliant.robust.certify import seed_intervals as _seed_intervals
+    from compliant.robust.margin import extended_grid
     from compliant.robust.search import kappa_brackets, kappa_search
 
     grid = np.array([1.0, 2.0, 4.0])

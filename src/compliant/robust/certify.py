@@ -23,6 +23,7 @@ bounded there.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -44,6 +45,8 @@ __all__ = [
     "excluded",
     "hull_rectangle",
     "minor_residues",
+    "search_above_low_band",
+    "seed_intervals",
     "tail_rectangle",
 ]
 
@@ -1189,3 +1192,105 @@ def _excluded_tail(
     ro = tail_rectangle(operator, kappa, lo)
     re = tail_rectangle(environment, kappa, lo)
     return excluded(form.tail(lo, p), ro, re)
+
+
+# -- the search from the band below the grid ---------------------------------------------
+
+
+#: Starts of the certified search per decade from the grid's first frequency.
+START_STEPS = 4
+#: Decades below the grid's first frequency where the search may start when the expansion at
+#: s = 0 decides only a band below the grid (not further: far below the grid the per-frequency
+#: test of a two-port with a pole at 0 loses the digits of det Y; docs/robust.md).
+START_DECADES_BELOW = 1
+
+
+#: Density of the first intervals of the certified search (per decade, within a factor √2):
+#: bisection refines them where needed, and wide intervals far from the critical frequency
+#: cost less.
+SEED_DENSITY = 6.25
+
+
+def seed_intervals(omega: NDArray) -> NDArray:
+    """Ends of the first intervals: every stride-th frequency of the grid and its last, the
+    stride the power of two nearest (in ratio) to the grid's mean density over
+    :data:`SEED_DENSITY` (8 on the extended grid of 50 per decade). On a logarithmic grid the
+    midpoints of the first levels of bisection are then grid frequencies, where the grid
+    search has already bounded κ."""
+    decades = np.log10(omega[-1] / omega[0]) if omega.size > 1 else 0.0
+    ratio = (omega.size - 1) / decades / SEED_DENSITY if decades > 0 else 1.0
+    stride = 2 ** int(np.round(np.log2(ratio))) if ratio >= 1 else 1
+    keep = np.arange(0, omega.size, stride)
+    if keep[-1] != omega.size - 1:
+        keep = np.append(keep, omega.size - 1)
+    return omega[keep]
+
+
+def search_above_low_band(
+    form: ModalForm | FactoredModalForm,
+    omega: NDArray,
+    low: NDArray,
+    start: NDArray,
+    evaluate: Callable[..., tuple[NDArray, NDArray]],
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    *,
+    gap: float | NDArray,
+    **options: object,
+) -> tuple[CertifiedSearch, NDArray]:
+    """:func:`certified_minimum` over [ω_s, ∞), the band (0, ω_L] decided at s = 0.
+
+    f has no zero on jω, 0 < ω ≤ ω_L (``low``, from :meth:`ZeroEnd.band` at the search's
+    first threshold, valid for every lower one), so the interval search starts at ω_s: the
+    grid's first frequency times the largest power of 10^{1/START_STEPS} (positive or, down
+    to :data:`START_DECADES_BELOW` decades, negative) that keeps ω_s ≤ ω_L, each two-port
+    searched from its own start. Where ω_L = 0 the search starts at the grid's first
+    frequency and the band below it is not covered.
+
+    Parameters
+    ----------
+    form : ModalForm or FactoredModalForm
+        The modal form of the P two-ports searched.
+    omega : ndarray
+        The grid the search starts from (rad/s).
+    low, start : ndarray, shape (P,)
+        ω_L (rad/s) and the starting upper bounds.
+    evaluate : callable
+        ``evaluate(form, p, omega, best)``, the exact brackets of :func:`certified_minimum`
+        for the two-ports' modal form ``form``.
+    operator, environment : UncertainImpedance
+        The boxes.
+    gap : float or ndarray, shape (P,)
+        Relative certification gap (``tol`` of :func:`certified_minimum`).
+    **options
+        Passed to :func:`certified_minimum`.
+
+    Returns
+    -------
+    CertifiedSearch
+        Per two-port.
+    covered : ndarray of bool, shape (P,)
+        The band below the search's start is decided (ω_L ≥ ω_s).
+    """
+    w0 = float(omega[0])
+    limit = np.floor(START_STEPS * np.log10(omega[-2] / w0)) if omega.size > 2 else 0.0
+    with np.errstate(divide="ignore"):
+        steps = np.floor(START_STEPS * np.log10(np.where(low > 0, low, w0) / w0))
+    steps = np.clip(steps, -START_STEPS * START_DECADES_BELOW, max(limit, 0.0))
+    w_start = w0 * 10.0 ** (steps / START_STEPS)
+
+    def bracket(p: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
+        return evaluate(form, p, points, best)
+
+    cs = certified_minimum(
+        form,
+        seed_intervals(omega),
+        start,
+        bracket,
+        operator,
+        environment,
+        gap,
+        origin=w_start,
+        **options,
+    )
+    return cs, low >= w_start

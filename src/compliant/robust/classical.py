@@ -43,7 +43,12 @@ from numpy.typing import ArrayLike, NDArray
 from compliant._frequency import det2
 from compliant._validation import freeze_arrays
 from compliant.errors import ParameterError
-from compliant.robust.margin import _frequency_response, _grid, _problem, extended_grid
+from compliant.robust.problem import (
+    analysis_grid,
+    extended_grid,
+    frequency_response_of,
+    problem_of,
+)
 from compliant.twoport.model import AxisTwoPort
 from compliant.uncertainty import UncertainImpedance, require_uncertain_impedance
 
@@ -285,7 +290,7 @@ def classical_tests(
         The environment box of the Z-width test (eq. 2.8).
     omega : array_like, optional
         Frequencies (rad/s); the seed's grid by default, extended as the margin's
-        (:func:`~compliant.robust.margin.extended_grid`) unless ``extend`` is False.
+        (:func:`~compliant.robust.problem.extended_grid`) unless ``extend`` is False.
     axis : int or str
         Cartesian axis of a TwoPort.
     extend : bool
@@ -307,7 +312,7 @@ def classical_tests(
         If a frequency response comes without ``twoport_stable``, or a model with it.
     """
     environment = require_uncertain_impedance("environment", environment)
-    fr = _frequency_response(twoport, omega)
+    fr = frequency_response_of(twoport, omega)
     if fr is not None:
         if twoport_stable is None:
             raise ParameterError(
@@ -319,9 +324,9 @@ def classical_tests(
     else:
         if twoport_stable is not None:
             raise ParameterError("twoport_stable is decided from the model; do not state it")
-        w = _grid(omega)
+        w = analysis_grid(omega)
         w = extended_grid(w) if extend else w
-        prob = _problem(twoport, w, axis)
+        prob = problem_of(twoport, w, axis)
         Y = prob.Y
         A = prob.realization[0]
         stable = np.max(np.linalg.eigvals(A).real, axis=-1) < 0

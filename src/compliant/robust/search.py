@@ -15,7 +15,15 @@ from compliant.uncertainty import (
     UncertainImpedance,
 )
 
-__all__ = ["kappa_brackets", "kappa_search", "rectangle_sides", "refine_critical", "zero_exists"]
+__all__ = [
+    "certified_brackets",
+    "kappa_brackets",
+    "kappa_search",
+    "rectangle_sides",
+    "refine_critical",
+    "threshold_brackets",
+    "zero_exists",
+]
 
 
 #: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
@@ -113,6 +121,44 @@ def kappa_brackets(
         hi[active] = np.where(first < m, levels[rows, np.minimum(first, m - 1)], hi_a)
         lo[active] = np.where(first > 0, levels[rows, np.maximum(first - 1, 0)], lo_a)
     return lo, hi
+
+
+def certified_brackets(
+    form: object,
+    owner: NDArray,
+    points: NDArray,
+    best: NDArray,
+    *,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    cap: float,
+    tol: float,
+) -> tuple[NDArray, NDArray]:
+    """The κ brackets the certified search asks for at ``points`` (of the two-ports
+    ``owner``), from their modal form (O(N) per point, within its checked accuracy), each
+    stopped once it cannot beat the two-port's ``best``."""
+    Yq = form.at(owner, points)
+    return kappa_brackets(
+        Yq, points, owner, best.size, operator, environment, cap, tol, True, start=best
+    )
+
+
+def threshold_brackets(
+    form: object,
+    owner: NDArray,
+    points: NDArray,
+    best: NDArray,
+    *,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+) -> tuple[NDArray, NDArray]:
+    """Brackets of the test at κ = 1 only: a zero of det(I + Y Z) in the unscaled boxes at a
+    point gives the bracket (0, 1 − 10⁻³) (below the threshold), none gives (0, ∞)."""
+    Yq = form.at(owner, points)
+    z = zero_exists(
+        Yq, operator.rectangle(points), environment.rectangle(points), np.ones(points.size)
+    )
+    return np.zeros(points.size), np.where(z, 1.0 - 1e-3, np.inf)
 
 
 def kappa_search(

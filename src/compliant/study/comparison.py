@@ -18,6 +18,7 @@ import pandas as pd
 import xarray as xr
 from numpy.typing import NDArray
 
+from compliant.study.evaluate import RESULT_FIELDS
 from compliant.study.results import StudyResults
 from compliant.study.scoring import COSTS, optimum, score
 from compliant.study.spec import StudySpec
@@ -36,16 +37,8 @@ SEED_TABLE_2_1 = {
     "admittance": (0.0051, 6.168e-5, 0.4360, 0.1606),
     "lead_lag": (8.730e-4, 6.452e-5, 0.3147, 0.0746),
 }
-_FIELDS = (
-    "nominal_stable",
-    "certified",
-    "band_closed",
-    "margin",
-    "margin_lower",
-    "margin_upper",
-    "critical_frequency",
-    *COSTS,
-)
+#: The evaluated fields a comparison reads: RESULT_FIELDS but the code of what bounds the margin.
+_FIELDS = tuple(f for f in RESULT_FIELDS if f != "capped_by")
 _BOOLEAN = ("nominal_stable", "certified", "band_closed")
 
 

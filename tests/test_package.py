@@ -16,6 +16,22 @@ def test_import_loads_no_heavy_dependency():
     assert out.stdout.strip() == ""
 
 
+def test_the_two_port_loads_neither_python_control_nor_plotting():
+    """python-control (with scipy.signal and matplotlib) costs about 2 s to import; the two-port
+    and its indices build no python-control model until one is asked for."""
+    code = (
+        "import sys\n"
+        "from compliant import TwoPort, UncertainImpedance, robust_stability_margin\n"
+        "from compliant.controllers import Admittance\n"
+        "from compliant.twoport import performance_costs\n"
+        "heavy = ('control', 'scipy.signal', 'matplotlib', 'scipy.optimize', 'scipy.linalg')\n"
+        "print(' '.join(m for m in heavy if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = set(out.stdout.split())
+    assert not {"control", "scipy.signal", "matplotlib", "scipy.optimize"} & loaded
+
+
 def test_every_public_name_resolves_to_its_module():
     names = set(compliant.__all__) - {"__version__", "errors"}
     assert names == set(compliant._EXPORTS)

@@ -22,12 +22,12 @@ from __future__ import annotations
 import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar, Self
+from typing import TYPE_CHECKING, ClassVar, Self
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._lti import is_lti
 from compliant._validation import frequency_grid
 from compliant.errors import (
     ImproperRegulatorError,
@@ -36,6 +36,9 @@ from compliant.errors import (
     ShapeError,
     UnsupportedModelError,
 )
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "PI",
@@ -365,6 +368,8 @@ class Regulator(ABC):
                 f"state_space needs scalar parameters, this regulator has batch_shape "
                 f"{self.batch_shape}; pick one parameter set with .at(index)"
             )
+        import control
+
         num, den = self._num_den()
         return control.ss(control.tf(num, den))
 
@@ -767,7 +772,7 @@ class RationalRegulator(Regulator):
         ImproperRegulatorError, ParameterError
             As for the class.
         """
-        if not isinstance(system, control.TransferFunction | control.StateSpace):
+        if not is_lti(system, "TransferFunction", "StateSpace"):
             raise InputTypeError(
                 "system must be a python-control TransferFunction or StateSpace, got "
                 f"{type(system).__name__} {system!r}"
@@ -782,6 +787,8 @@ class RationalRegulator(Regulator):
                 f"a regulator must be continuous time, got dt = {system.dt}; give the "
                 "continuous regulator and set OuterLoop(sample_time=...) for the sampled loop"
             )
+        import control
+
         tf = system if isinstance(system, control.TransferFunction) else control.tf(system)
         num = np.atleast_1d(np.squeeze(np.asarray(tf.num[0][0], dtype=float)))
         den = np.atleast_1d(np.squeeze(np.asarray(tf.den[0][0], dtype=float)))
@@ -846,7 +853,7 @@ def as_regulator(
     """
     if isinstance(value, Regulator):
         return value
-    if isinstance(value, control.TransferFunction | control.StateSpace):
+    if is_lti(value, "TransferFunction", "StateSpace"):
         return RationalRegulator.from_lti(value)
     raise InputTypeError(
         f"{name} must be a Regulator (Admittance, PI, LeadLag, RationalRegulator) or a "

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from compliant._lti import is_lti
 from compliant.errors import NonFiniteError, ParameterError, ShapeError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["FrequencyResponse"]
 
@@ -88,7 +92,7 @@ class FrequencyResponse:
     @classmethod
     def from_frd(cls, frd: control.FrequencyResponseData) -> FrequencyResponse:
         """From python-control's ``FrequencyResponseData`` (its ``fresp`` is (p, m, n_omega))."""
-        if not isinstance(frd, control.FrequencyResponseData):
+        if not is_lti(frd, "FrequencyResponseData"):
             raise ParameterError(f"expected a FrequencyResponseData, got {type(frd).__name__}")
         order = np.argsort(frd.omega)
         return cls(np.asarray(frd.omega)[order], np.moveaxis(frd.frdata, -1, 0)[order])
@@ -104,4 +108,6 @@ class FrequencyResponse:
         """As python-control's ``FrequencyResponseData`` (single systems only)."""
         if self.batch_shape:
             raise ShapeError(f"a batch {self.batch_shape} has no single FrequencyResponseData")
+        import control
+
         return control.frd(np.moveaxis(self.data, 0, -1), self.omega)

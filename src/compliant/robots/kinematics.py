@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-import scipy.optimize as so
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._validation import freeze_arrays
@@ -600,7 +599,9 @@ def find_compliance_configuration(
         x = (q - centre) / half
         return limit_exponent * x ** (limit_exponent - 1) / half
 
-    result = so.minimize(
+    import scipy.optimize  # imported here: only inverse kinematics needs it
+
+    result = scipy.optimize.minimize(
         objective,
         q_start,
         jac=objective_gradient,

@@ -35,8 +35,8 @@ grid points can be missed); the margin's certified search has no such limit.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -51,6 +51,9 @@ from compliant.robust.problem import (
 )
 from compliant.twoport.model import AxisTwoPort
 from compliant.uncertainty import UncertainImpedance, require_uncertain_impedance
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "ClassicalTests",

@@ -19,9 +19,8 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from functools import partial
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -66,6 +65,9 @@ from compliant.uncertainty import (
     lft_matrix,
     require_uncertain_impedance,
 )
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["DEFAULT_OMEGA", "complementary_stability", "extended_grid", "robust_stability_margin"]
 

@@ -13,17 +13,21 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import DEFAULT_OMEGA, state_space_response
+from compliant._lti import is_lti
 from compliant._validation import frequency_grid, positive_frequencies
 from compliant.errors import ParameterError, ShapeError, UnsupportedModelError
 from compliant.response import FrequencyResponse
 from compliant.robust.certify import FactoredModalForm, ModalForm
 from compliant.twoport.model import AxisTwoPort, ZeroExpansion
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "EXTENSION_ABOVE",
@@ -108,6 +112,8 @@ def _lti_realization(sys: control.LTI) -> control.StateSpace:
     a common-denominator realization: for high-order mechanical models the latter can carry
     spurious unstable poles (the entries' polynomials hold coefficients over 100 decades).
     """
+    import control
+
     if isinstance(sys, control.StateSpace):
         return sys
     blocks = [[control.ss(sys[i, j]) for j in range(2)] for i in range(2)]
@@ -193,7 +199,7 @@ def problem_of(twoport: object, omega: NDArray, axis: int | str | None) -> Analy
             lambda index: _factored_form(twoport, axis, omega, index),
             lambda: _factored_expansion(twoport, axis),
         )
-    if isinstance(twoport, control.TransferFunction | control.StateSpace):
+    if is_lti(twoport, "TransferFunction", "StateSpace"):
         if twoport.ninputs != 2 or twoport.noutputs != 2:
             raise ShapeError(f"the two-port must be 2x2, got {twoport.noutputs}x{twoport.ninputs}")
         if not twoport.isctime():
@@ -223,7 +229,7 @@ def frequency_response_of(twoport: object, omega: NDArray | None) -> FrequencyRe
     """The input as a validated FrequencyResponse, or None for a model."""
     if isinstance(twoport, FrequencyResponse):
         fr = twoport
-    elif isinstance(twoport, control.FrequencyResponseData):
+    elif is_lti(twoport, "FrequencyResponseData"):
         fr = FrequencyResponse.from_frd(twoport)
     elif isinstance(twoport, np.ndarray | list | tuple):
         if omega is None:

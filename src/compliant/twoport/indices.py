@@ -15,16 +15,18 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import DEFAULT_OMEGA
+from compliant._lti import is_lti
 from compliant._validation import frequency_grid, nonnegative_integer
 from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
 from compliant.twoport.model import laurent_coefficients, require_set_point, settling_poles
 
 if TYPE_CHECKING:
+    import control
+
     from compliant.twoport.model import TwoPort
 
 __all__ = [
@@ -513,12 +515,14 @@ def step_itae(
         raise ParameterError(f"tau must be a finite positive time (s), got {tau!r}")
     n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
     for sys in systems.flat:
-        if not isinstance(sys, control.LTI):
+        if not is_lti(sys, "LTI"):
             raise InputTypeError(
                 f"system must be a python-control LTI system, got {type(sys).__name__} {sys!r}"
             )
         if sys.ninputs != 1 or sys.noutputs != 1:
             raise ShapeError(f"system must be SISO, got {sys.noutputs}x{sys.ninputs}")
+    import control
+
     t = np.linspace(0.0, tau, n_samples)
     y = np.array([control.step_response(sys, T=t).outputs for sys in systems.flat])
     y = y.reshape(*systems.shape, t.size)
@@ -533,6 +537,8 @@ def _steady_state(system: control.LTI) -> float:
     A pole at s = 0 cancelled by a zero (a hidden integrator) leaves a finite value; one that
     is not, or a pole with Re ≥ 0 elsewhere, leaves none (:class:`NoSetPointError`).
     """
+    import control
+
     ss = control.ss(system)
     A, B, C, D = (np.asarray(x, dtype=float) for x in (ss.A, ss.B, ss.C, ss.D))
     orders = np.arange(-A.shape[0], 1)

@@ -18,14 +18,12 @@ one column of N: a rank-one update that is evaluated for whole parameter grids a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
 
-import control
 import numpy as np
-import scipy.linalg
-import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import DEFAULT_OMEGA
@@ -46,6 +44,9 @@ from compliant.errors import (
     UnsupportedModelError,
 )
 from compliant.robots.elastic_joint import ElasticJointLinearization, ElasticJointRobot
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["AXES", "OuterLoop", "ReducedModel", "TwoPort", "TwoPortBasis", "ZeroExpansion"]
 
@@ -278,6 +279,8 @@ def _step_states(A: NDArray, B: NDArray, t: NDArray) -> NDArray:
     M = np.zeros((U, N + 1, N + 1))
     M[:, :N, :N] = A * (t[1] - t[0])
     M[:, :N, N] = B * (t[1] - t[0])
+    import scipy.linalg  # imported here, not with the two-port (a fifth of its import time)
+
     E = scipy.linalg.expm(M)
     Phi, Gamma = E[:, :N, :N], E[:, :N, N]
     for i in range(1, t.size):
@@ -345,7 +348,8 @@ def steady_state_response(laurent: NDArray, t: NDArray) -> NDArray:
     """
     q = laurent.shape[-1] - 1
     k = np.arange(q, -1, -1)  # the column of order −k
-    powers = t[None, :] ** k[:, None] / scipy.special.factorial(k)[:, None]
+    factorial = np.array([math.factorial(int(j)) for j in k], dtype=float)
+    powers = t[None, :] ** k[:, None] / factorial[:, None]
     return laurent @ powers
 
 
@@ -505,6 +509,8 @@ class OuterLoop:
 
     def path_state_space(self) -> control.StateSpace:
         """SISO realization of the path factor (Padé delay and filter)."""
+        import control
+
         sys = control.ss([], [], [], [[1.0]])
         if self.delay > 0:
             num, den = control.pade(self.delay, self.pade_order)
@@ -974,6 +980,8 @@ class TwoPort:
         J = self._stacked_jacobian
         C = np.zeros((12, A.shape[0]))
         C[:, 2 * n : 3 * n] = J
+        import control
+
         return control.ss(A, B, C, np.zeros((12, 2 * n)))
 
     def _state_space(self, ports: list[int]) -> control.StateSpace:
@@ -992,6 +1000,8 @@ class TwoPort:
         torque_path = mech[:, :n] * self._stacked_jacobian[ports].T
         path = self.outer_loop.path_state_space()
         g = {"o": self.regulator_o.state_space() * path, "e": self.regulator_e.state_space() * path}
+        import control
+
         regulators = control.append(*[g["o"] if p < 6 else g["e"] for p in ports])
         # v_d = G_o F_o + G_e (−F_e): channel p drives wrist-centre axis p mod 6.
         select = np.zeros((6, len(ports)))
@@ -1329,6 +1339,8 @@ class TwoPort:
                 f"balanced reduction needs an asymptotically stable model, but the {axis!r} "
                 f"axis model has {bad.size} poles with Re s >= 0: {np.round(bad, 6).tolist()}"
             )
+        import control
+
         hsv = np.asarray(control.hsvd(full))
         keep = int(np.sum(hsv >= threshold))
         reduced = full if keep == full.nstates else control.balred(full, keep, method="matchdc")

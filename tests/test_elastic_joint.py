@@ -118,7 +118,8 @@ def test_model_without_urdf_must_be_revolute_chain(arm4):
     model = pin.Model()
     joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "free")
     model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
-    with pytest.raises(ParameterError, match="nq == nv"):
+    expected = r"joints with more coordinates than velocities: free \(nq = 7, nv = 6\)"
+    with pytest.raises(ParameterError, match=expected):
         type(arm4)(
             model=model,
             stiffness=1.0,

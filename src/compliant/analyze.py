@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import tomllib
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,10 +20,20 @@ from numpy.typing import ArrayLike, NDArray
 
 from compliant.errors import ParameterError
 
-__all__ = ["JointData", "RobotAnalysis", "analyze_robot", "load_joint_data", "parse_configuration"]
+__all__ = [
+    "JointData",
+    "RobotAnalysis",
+    "analyze_robot",
+    "load_joint_data",
+    "parse_configuration",
+    "parse_locks",
+]
 
 _VECTORS = ("stiffness", "damping", "rotor_inertia")
 _GAINS = ("KP", "KD", "KT", "KS")
+#: Parameters of the pole-placement rule (:func:`~compliant.robots.design_joint_gains`) that
+#: the joint data file's ``[design]`` table and the command line may set.
+DESIGN_OPTIONS = ("slow_pair_hz", "slow_pair_damping", "mode_damping", "active_damping_max_hz")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -38,6 +48,11 @@ class JointData:
         K_P, K_D, K_T, K_S per joint; None to design them by pole placement.
     wrist_center : str or None
         Frame whose Jacobian resolves the redundancy (§2.3); None: the tool frame.
+    locked : dict of str to float
+        Joints fixed at a value (rad or m) and removed from the model (a gripper's fingers);
+        the vectors have one entry per remaining joint.
+    design : dict of str to float
+        Parameters of the pole-placement rule (:data:`DESIGN_OPTIONS`), used without gains.
     """
 
     stiffness: tuple[float, ...]
@@ -45,6 +60,8 @@ class JointData:
     rotor_inertia: tuple[float, ...]
     gains: dict[str, tuple[float, ...]] | None = None
     wrist_center: str | None = None
+    locked: dict[str, float] = field(default_factory=dict)
+    design: dict[str, float] = field(default_factory=dict)
 
 
 def load_joint_data(path: str | Path) -> JointData:
@@ -67,7 +84,7 @@ def load_joint_data(path: str | Path) -> JointData:
         raise ParameterError(f"joint data file {str(p)!r} not found") from None
     except tomllib.TOMLDecodeError as err:
         raise ParameterError(f"joint data file {str(p)!r} is not valid TOML: {err}") from None
-    unknown = set(data) - {*_VECTORS, "gains", "wrist_center"}
+    unknown = set(data) - {*_VECTORS, "gains", "wrist_center", "lock", "design"}
     if unknown:
         raise ParameterError(f"{p}: unknown fields {sorted(unknown)}")
 
@@ -89,9 +106,48 @@ def load_joint_data(path: str | Path) -> JointData:
     wrist = data.get("wrist_center")
     if wrist is not None and not isinstance(wrist, str):
         raise ParameterError(f"{p}: wrist_center must be a frame name, got {wrist!r}")
+    lock = data.get("lock", {})
+    if not isinstance(lock, dict) or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in lock.values()
+    ):
+        raise ParameterError(f"{p}: [lock] must map joint names to values (rad or m), got {lock!r}")
+    design = data.get("design", {})
+    if not isinstance(design, dict) or set(design) - set(DESIGN_OPTIONS):
+        raise ParameterError(
+            f"{p}: [design] may hold {list(DESIGN_OPTIONS)} (numbers), got {design!r}"
+        )
+    for key, value in design.items():
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(f"{p}: design.{key} must be a number, got {value!r}")
     return JointData(
-        **{name: vector(name, data[name]) for name in _VECTORS}, gains=gains, wrist_center=wrist
+        **{name: vector(name, data[name]) for name in _VECTORS},
+        gains=gains,
+        wrist_center=wrist,
+        locked={k: float(v) for k, v in lock.items()},
+        design={k: float(v) for k, v in design.items()},
     )
+
+
+def parse_locks(items: list[str]) -> dict[str, float]:
+    """Locked joints given on the command line, ``JOINT=VALUE`` each.
+
+    Raises
+    ------
+    ParameterError
+        If an item is not of that form or its value is not a number.
+    """
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ParameterError(
+                f"--lock must be JOINT=VALUE (a joint name and its value in rad or m), got {item!r}"
+            ) from None
+    return out
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -182,18 +238,33 @@ def analyze_robot(
             urdf,
             gains=JointControllerGains(KP=np.ones(n), KD=np.ones(n), KT=0.0, KS=0.0),
             frames=frames,
+            locked=joints.locked,
             **data,
         )
-        design = design_joint_gains(draft, qa)
+        design = design_joint_gains(draft, qa, **joints.design, negative_gains="passive")
         gains = design.gains
         lines.append("joint gains designed by pole placement (docs: KUKA LWR 4+ model):")
+        passive = [draft.joint_names[i] for i in np.flatnonzero(design.passive_fallback)]
+        if passive:
+            lines.append(
+                f"  {', '.join(passive)}: damping the joint mode by torque feedback at the "
+                "prescribed poles would need a negative gain; left passive (K_T = K_S = 0, "
+                "the fallback of design_joint_gains). Link inertias M_ii there: "
+                f"{np.round(design.link_inertia[design.passive_fallback], 4).tolist()} kg·m²; "
+                "other rotor inertias or [design] poles choose otherwise"
+            )
     else:
         gains = JointControllerGains(**{k: np.asarray(v) for k, v in joints.gains.items()})
         lines.append("joint gains as given:")
     for name in _GAINS:
         values = np.array2string(np.asarray(getattr(gains, name)), precision=4, max_line_width=200)
         lines.append(f"  {name} = {values}")
-    robot = ElasticJointRobot.from_urdf(urdf, gains=gains, frames=frames, **data)
+    robot = ElasticJointRobot.from_urdf(
+        urdf, gains=gains, frames=frames, locked=joints.locked, **data
+    )
+    if joints.locked:
+        fixed = ", ".join(f"{k} = {v:g}" for k, v in joints.locked.items())
+        lines.append(f"locked joints (fixed and removed from the model): {fixed}")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         lin = robot.linearize(qa)

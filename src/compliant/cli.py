@@ -12,6 +12,7 @@ one line on standard error with a non-zero exit code.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -48,6 +49,24 @@ def _positive_int(text: str) -> int:
     return value
 
 
+#: Options whose value may start with "-" (a negative number): "--q -0.3,0.5" reads as
+#: "--q=-0.3,0.5", which argparse would otherwise take for an unknown option.
+_SIGNED_OPTIONS = ("--q",)
+
+
+def _with_option_values(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in _SIGNED_OPTIONS and i + 1 < len(argv):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 def _parser() -> argparse.ArgumentParser:
     from compliant import __version__
 
@@ -61,17 +80,47 @@ def _parser() -> argparse.ArgumentParser:
         "analyze",
         help="your own robot: the two-port's checks, indices and robust margin",
         description="Build an elastic-joint robot from a URDF and a joint data file (TOML: "
-        "stiffness, damping, rotor_inertia lists, optional [gains] KP/KD/KT/KS and "
-        "wrist_center), and evaluate one admittance regulator's two-port at a configuration.",
+        "stiffness, damping, rotor_inertia lists, optional [gains] KP/KD/KT/KS, wrist_center "
+        "and a [lock] table of joints fixed at a value), and evaluate one admittance "
+        "regulator's two-port at a configuration.",
     )
     ana.add_argument("urdf", type=Path, help="the robot's URDF file")
     ana.add_argument("--joints", type=Path, required=True, help="joint data file (TOML)")
-    ana.add_argument("--q", required=True, help="configuration: comma-separated angles (rad)")
+    ana.add_argument(
+        "--q",
+        required=True,
+        help="configuration of the joints that are not locked: comma-separated angles (rad), "
+        "negative ones too (--q -0.3,0.5)",
+    )
+    for option, default, text in (
+        ("--slow-pair-hz", 8.0, "frequency of the joints' slow pole pair (Hz)"),
+        ("--slow-pair-damping", 0.7, "damping ratio of the slow pair"),
+        ("--mode-damping", 0.5, "damping ratio given to the joint modes damped actively"),
+        ("--active-damping-max-hz", 100.0, "joint modes up to this frequency are damped by "
+         "torque feedback (Hz)"),
+    ):  # fmt: skip
+        ana.add_argument(
+            option,
+            type=float,
+            default=None,
+            help=f"pole-placement rule without [gains]: {text}; default: the joint data "
+            f"file's [design], else {default:g}",
+        )
+    ana.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT=VALUE",
+        help="fix a joint at a value (rad or m) and remove it, e.g. a gripper's finger; "
+        "repeatable; added to the joint data file's [lock] table",
+    )
     ana.add_argument("--handle", required=True, help="frame of the operator's force sensor")
     ana.add_argument("--tool", required=True, help="frame of the tool's force sensor")
     ana.add_argument("--axis", default="z", help="Cartesian axis; default: z")
-    ana.add_argument("--gain", type=float, default=0.017, help="β_o/c_v (m/(N·s))")
-    ana.add_argument("--time-constant", type=float, default=0.005, help="m_v/c_v (s)")
+    ana.add_argument("--gain", type=float, default=0.017, help="β_o/c_v (m/(N·s)); default: 0.017")
+    ana.add_argument(
+        "--time-constant", type=float, default=0.005, help="m_v/c_v (s); default: 0.005"
+    )
     ana.add_argument("--out", type=Path, help="folder for the figures")
     sim = sub.add_parser("simulate", help="time-domain interaction simulations")
     sub_sim = sim.add_subparsers(dest="scenario", required=True)
@@ -279,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Input errors of the study commands (a malformed study file, a results directory of
     another study) are printed as one line and give exit code 2.
     """
-    args = _parser().parse_args(argv)
+    args = _parser().parse_args(_with_option_values(list(sys.argv[1:] if argv is None else argv)))
     command = {"study": f"study {getattr(args, 'action', '')}",
                "simulate": f"simulate {getattr(args, 'scenario', '')}"}.get(
         args.command, args.command
@@ -291,11 +340,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(path)
             print(f"wrote {len(written)} files into {args.out / args.name}", file=sys.stderr)
         elif args.command == "analyze":
-            from compliant.analyze import analyze_robot, load_joint_data, parse_configuration
+            from compliant.analyze import (
+                DESIGN_OPTIONS,
+                analyze_robot,
+                load_joint_data,
+                parse_configuration,
+                parse_locks,
+            )
 
+            joints = load_joint_data(args.joints)
+            locks = {**joints.locked, **parse_locks(args.lock)}
+            given = {k: getattr(args, k) for k in DESIGN_OPTIONS if getattr(args, k) is not None}
             report = analyze_robot(
                 args.urdf,
-                load_joint_data(args.joints),
+                dataclasses.replace(joints, locked=locks, design={**joints.design, **given}),
                 parse_configuration(args.q),
                 handle=args.handle,
                 tool=args.tool,

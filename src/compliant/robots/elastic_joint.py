@@ -16,7 +16,7 @@ import sys
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeVar
@@ -118,19 +118,89 @@ def _parse_urdf(build: Callable[[], _T], text: str, origin: str) -> _T:
     return model
 
 
+def _as_revolute(text: str, origin: str) -> tuple[str, list[str], dict[str, str]]:
+    """The URDF with its continuous joints written as revolute ones (placeholder limits, set to
+    ±∞ after parsing), their names, and the mimic joints (name → the joint it mimics)."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return text, [], {}  # _parse_urdf reports it
+    continuous, mimic = [], {}
+    for joint in root.iter("joint"):
+        name = joint.get("name", "")
+        if joint.find("mimic") is not None:
+            mimic[name] = joint.find("mimic").get("joint", "")
+        if joint.get("type") == "continuous":
+            continuous.append(name)
+            joint.set("type", "revolute")
+            limit = joint.find("limit")
+            if limit is None:
+                limit = ET.SubElement(joint, "limit")
+            limit.set("lower", "-3.14159")
+            limit.set("upper", "3.14159")
+            limit.set("effort", limit.get("effort", "0"))
+            limit.set("velocity", limit.get("velocity", "0"))
+    if not continuous:
+        return text, [], mimic
+    return ET.tostring(root, encoding="unicode"), continuous, mimic
+
+
+def _locked(model: pin.Model, locked: dict[str, float], mimic: dict[str, str]) -> pin.Model:
+    """``model`` with the ``locked`` joints fixed at their values (a reduced model)."""
+    names = [model.names[i] for i in range(1, model.njoints)]
+    free_mimic = [f"{j} (mimics {mimic[j]})" for j in mimic if j in names and j not in locked]
+    if free_mimic:
+        raise ParameterError(
+            f"mimic joints are not part of the elastic-joint model: {', '.join(free_mimic)}; "
+            "lock them (and the joints they mimic) at a value, e.g. a gripper's fingers"
+        )
+    if not locked:
+        return model
+    unknown = sorted(set(locked) - set(names))
+    if unknown:
+        raise ParameterError(
+            f"locked joints {unknown} are not in the model; its joints are {names}"
+        )
+    q = pin.neutral(model)
+    ids = []
+    for joint, value in locked.items():
+        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+            raise ParameterError(f"locked joint {joint!r} needs a finite value, got {value!r}")
+        j = model.getJointId(joint)
+        i = model.joints[j].idx_q
+        lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+        if not lo <= value <= hi:
+            raise ParameterError(
+                f"locked joint {joint!r} = {value!r} lies outside its limits [{lo:.6g}, {hi:.6g}]"
+            )
+        q[i] = value
+        ids.append(j)
+    return pin.buildReducedModel(model, sorted(ids), q)
+
+
 def joint_vector(
-    name: str, value: ArrayLike, n: int, *, positive: bool, allow_zero: bool = False
+    name: str,
+    value: ArrayLike,
+    n: int,
+    *,
+    positive: bool,
+    allow_zero: bool = False,
+    joints: Sequence[str] | None = None,
 ) -> NDArray:
     """``value`` as a read-only length-``n`` vector (a scalar is repeated), checked.
 
-    Raises :class:`ParameterError` naming ``name`` on a wrong length, non-finite entries or
-    an entry that is not positive (non-negative with ``allow_zero``) when ``positive``.
+    Raises :class:`ParameterError` naming ``name`` (and the ``joints`` when given) on a wrong
+    length, non-finite entries or an entry that is not positive (non-negative with
+    ``allow_zero``) when ``positive``.
     """
     v = np.asarray(value, dtype=float)
     if v.ndim == 0:
         v = np.full(n, float(v))
     if v.shape != (n,):
-        raise ParameterError(f"{name} must have {n} entries (one per joint), got shape {v.shape}")
+        which = f": {', '.join(joints)}" if joints else ""
+        raise ParameterError(
+            f"{name} must have {n} entries, one per joint{which}; got shape {v.shape}"
+        )
     if not np.all(np.isfinite(v)):
         raise ParameterError(f"{name} has non-finite entries")
     if positive and (np.any(v < 0) if allow_zero else np.any(v <= 0)):
@@ -161,13 +231,14 @@ class JointControllerGains:
     KT: NDArray
     KS: NDArray
 
-    def validated(self, n: int) -> JointControllerGains:
-        """These gains as length-``n`` arrays, checked (raises :class:`ParameterError`)."""
+    def validated(self, n: int, joints: Sequence[str] | None = None) -> JointControllerGains:
+        """These gains as length-``n`` arrays, checked (raises :class:`ParameterError`, naming
+        the ``joints`` on a wrong length)."""
         return JointControllerGains(
-            KP=joint_vector("KP", self.KP, n, positive=True),
-            KD=joint_vector("KD", self.KD, n, positive=True, allow_zero=True),
-            KT=joint_vector("KT", self.KT, n, positive=True, allow_zero=True),
-            KS=joint_vector("KS", self.KS, n, positive=True, allow_zero=True),
+            KP=joint_vector("KP", self.KP, n, positive=True, joints=joints),
+            KD=joint_vector("KD", self.KD, n, positive=True, allow_zero=True, joints=joints),
+            KT=joint_vector("KT", self.KT, n, positive=True, allow_zero=True, joints=joints),
+            KS=joint_vector("KS", self.KS, n, positive=True, allow_zero=True, joints=joints),
         )
 
 
@@ -276,28 +347,34 @@ class ElasticJointRobot:
 
     def __post_init__(self) -> None:
         n = self.model.nv
-        if self.model.nq != n:
-            raise ParameterError("only models with nq == nv (revolute or prismatic joints)")
-        object.__setattr__(
-            self, "stiffness", joint_vector("stiffness", self.stiffness, n, positive=True)
-        )
-        object.__setattr__(
-            self,
-            "damping",
-            joint_vector("damping", self.damping, n, positive=True, allow_zero=True),
-        )
-        object.__setattr__(
-            self,
-            "rotor_inertia",
-            joint_vector("rotor_inertia", self.rotor_inertia, n, positive=True),
-        )
-        object.__setattr__(self, "gains", self.gains.validated(n))
+        names = self.joint_names
+        odd = [
+            f"{names[i - 1]} (nq = {self.model.joints[i].nq}, nv = {self.model.joints[i].nv})"
+            for i in range(1, self.model.njoints)
+            if self.model.joints[i].nq != self.model.joints[i].nv
+        ]
+        if odd:
+            raise ParameterError(
+                f"joints with more coordinates than velocities: {', '.join(odd)}; only "
+                "revolute, continuous (read as revolute by from_urdf) and prismatic joints"
+            )
+        for name, allow_zero in (("stiffness", False), ("damping", True), ("rotor_inertia", False)):
+            value = joint_vector(
+                name, getattr(self, name), n, positive=True, allow_zero=allow_zero, joints=names
+            )
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "gains", self.gains.validated(n, names))
         for port in ("operator", "end_effector", "wrist_center"):
             frame = getattr(self.frames, port)
             if not self.model.existFrame(frame):
                 known = [f.name for f in self.model.frames]
                 raise FrameNotFoundError(
                     f"{port} frame {frame!r} is not in the model; frames are {known}"
+                )
+            if self.model.frames[self.model.getFrameId(frame)].parentJoint == 0:
+                raise ParameterError(
+                    f"{port} frame {frame!r} is fixed to the base: no joint moves it, so a "
+                    "force there does not act on the robot; name a frame on the moving links"
                 )
 
     @classmethod
@@ -311,15 +388,25 @@ class ElasticJointRobot:
         gains: JointControllerGains,
         frames: InteractionFrames,
         name: str = "",
+        locked: Mapping[str, float] | None = None,
     ) -> ElasticJointRobot:
-        """Build the rigid-body part from a URDF file path or URDF XML text.
+        """Build the rigid-body part from a URDF file path or URDF XML text, as published.
+
+        A ``continuous`` joint (an unbounded revolute joint, which pinocchio represents by
+        cos q and sin q: nq = 2, nv = 1) is read as a revolute joint with limits ±∞. The
+        ``locked`` joints (a gripper's fingers, an unused axis) are fixed at their values and
+        removed (``pinocchio.buildReducedModel``), so the per-joint vectors have one entry per
+        remaining joint. A ``mimic`` joint that is not locked is refused by name: its
+        coupling to the joint it mimics is not part of the elastic-joint model.
 
         Parameters
         ----------
         urdf : str or Path
             Path of a URDF file, or the URDF document itself (a string starting with "<").
         stiffness, damping, rotor_inertia, gains, frames, name
-            As for the class.
+            As for the class, one entry per joint that is not locked.
+        locked : mapping of str to float, optional
+            Joint name → its fixed value (rad or m), inside the joint's limits.
 
         Raises
         ------
@@ -330,10 +417,13 @@ class ElasticJointRobot:
             If the document is not well-formed XML or not a valid URDF model. The URDF
             parser's own diagnostics (written by its C++ code to the process's standard
             error) are captured and put into the message instead.
+        ParameterError
+            If a locked joint is not in the model, its value is outside its limits or not a
+            number, or a mimic joint is not locked.
         """
         text = str(urdf)
         if text.lstrip().startswith("<"):
-            model = _parse_urdf(lambda: pin.buildModelFromXML(text), text, "the URDF text")
+            origin = "the URDF text"
         else:
             path = Path(text)
             if not path.is_file():
@@ -342,11 +432,15 @@ class ElasticJointRobot:
                     "expected the path of an existing URDF file or URDF XML text "
                     "starting with '<'"
                 )
-            model = _parse_urdf(
-                lambda: pin.buildModelFromUrdf(str(path)),
-                path.read_text(encoding="utf-8", errors="replace"),
-                f"URDF file {text!r}",
-            )
+            origin = f"URDF file {text!r}"
+            text = path.read_text(encoding="utf-8", errors="replace")
+        document, continuous, mimic = _as_revolute(text, origin)
+        model = _parse_urdf(lambda: pin.buildModelFromXML(document), text, origin)
+        for joint in continuous:
+            i = model.joints[model.getJointId(joint)].idx_q
+            model.lowerPositionLimit[i] = -np.inf
+            model.upperPositionLimit[i] = np.inf
+        model = _locked(model, dict(locked or {}), mimic)
         return cls(
             model=model,
             stiffness=stiffness,
@@ -361,6 +455,11 @@ class ElasticJointRobot:
     def n(self) -> int:
         """Number of joints."""
         return self.model.nv
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The joints' names in the model's order (that of every per-joint vector)."""
+        return [self.model.names[i] for i in range(1, self.model.njoints)]
 
     @property
     def data(self) -> pin.Data:

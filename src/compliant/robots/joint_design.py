@@ -8,6 +8,7 @@ system for them.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +42,9 @@ class JointGainDesign:
         Open-loop two-mass joint mode f_r = √(K (1/B + 1/M_ii)) / 2π (Hz).
     active_damping : ndarray of bool, shape (n,)
         Joints whose mode was damped by torque feedback (rule 2 of the design).
+    passive_fallback : ndarray of bool, shape (n,)
+        Joints whose mode rule 2 would damp with a negative gain and that were left passive
+        instead (rule 3), with ``negative_gains="passive"``.
     closed_loop_poles : ndarray of complex, shape (n, 4)
         Roots of each joint's closed-loop polynomial, sorted by modulus (1/s).
     """
@@ -51,6 +55,7 @@ class JointGainDesign:
     mode_frequency_hz: NDArray
     active_damping: NDArray
     closed_loop_poles: NDArray
+    passive_fallback: NDArray
 
     def __post_init__(self) -> None:
         freeze_arrays(self)
@@ -113,6 +118,7 @@ def design_joint_gains(
     slow_pair_damping: float = 0.7,
     mode_damping: float = 0.5,
     active_damping_max_hz: float = 100.0,
+    negative_gains: Literal["raise", "passive"] = "raise",
 ) -> JointGainDesign:
     """Joint-controller gains by the pole-placement rule of ``docs/kuka_lwr4.md``.
 
@@ -143,6 +149,11 @@ def design_joint_gains(
     active_damping_max_hz : float
         Joint modes at or below this frequency (Hz) are damped actively (1/10 of the
         1 kHz loop rate for the KUKA LWR 4+); 0 for none, ``inf`` for all.
+    negative_gains : {"raise", "passive"}
+        Where rule 2 gives a negative gain (a mode that torque feedback could damp only by
+        feeding energy in: typically a rotor inertia B below the link inertia M_ii):
+        raise, or leave that joint's mode passive (rule 3, K_T = K_S = 0; recorded in
+        ``passive_fallback``). A negative gain of rule 3 always raises.
 
     Returns
     -------
@@ -182,14 +193,20 @@ def design_joint_gains(
     f_r = np.sqrt(K * (1 / B + 1 / M)) / (2 * np.pi)
     active = f_r <= active_damping_max_hz
     remainder = _quadratic_remainder_map(w_s, slow_pair_damping)
+    if negative_gains not in ("raise", "passive"):
+        raise ParameterError(f"negative_gains must be 'raise' or 'passive', got {negative_gains!r}")
     G = np.zeros((robot.n, 4))
+    fallback = np.zeros(robot.n, dtype=bool)
     for i in range(robot.n):
         c0, A = coefficient_map(M[i], B[i], K[i], D1[i])
         if active[i]:
             w_r = 2 * np.pi * f_r[i]
             target = M[i] * B[i] * np.polymul(slow, [1.0, 2 * mode_damping * w_r, w_r**2])
             G[i] = np.linalg.solve(A[1:], target[1:] - c0[1:])
-        else:
+            if negative_gains == "passive" and np.any(G[i] < 0):
+                fallback[i] = True
+        if not active[i] or fallback[i]:
+            G[i] = 0.0
             G[i, :2] = np.linalg.solve(remainder @ A[:, :2], -remainder @ c0)
     names = ("K_P", "K_D", "K_T", "K_S")
     negative = [(i, j) for i in range(robot.n) for j in range(4) if G[i, j] < 0]
@@ -197,8 +214,10 @@ def design_joint_gains(
         listed = ", ".join(f"joint {i + 1}: {names[j]} = {G[i, j]:.4g}" for i, j in negative)
         raise ParameterError(
             f"the pole-placement rule gives negative gains ({listed}); expected all >= 0. "
-            "Prescribe other poles (slow_pair_hz, slow_pair_damping, mode_damping) or leave "
-            "these modes passive (active_damping_max_hz)"
+            "Prescribe other poles (slow_pair_hz, slow_pair_damping, mode_damping), leave "
+            "these modes passive (active_damping_max_hz below their mode frequency, or "
+            "negative_gains='passive'), or give rotor inertias B above the link inertias "
+            f"M_ii = {np.round(M, 4).tolist()} kg·m²"
         )
     gains = JointControllerGains(KP=G[:, 0], KD=G[:, 1], KT=G[:, 2], KS=G[:, 3]).validated(robot.n)
     M.setflags(write=False)
@@ -207,6 +226,7 @@ def design_joint_gains(
         q=qa,
         link_inertia=M,
         mode_frequency_hz=f_r,
-        active_damping=active,
+        active_damping=active & ~fallback,
         closed_loop_poles=joint_loop_poles(robot, qa, gains),
+        passive_fallback=fallback,
     )

@@ -75,8 +75,14 @@ def test_analyze_reports_checks_indices_and_the_certified_margin(tmp_path, capsy
     assert "C_beta = " in out and "C_I = " in out
     assert "Certified over every frequency" in out
     assert sorted(p.name for p in (tmp_path / "f").iterdir()) == [
-        "margin.png", "nyquist.png", "twoport.png"
+        "margin.png", "nyquist.png", "summary.md", "twoport.png"
     ]  # fmt: skip
+    summary = (tmp_path / "f" / "summary.md").read_text()
+    assert summary.startswith("# Robot analysis: arm.urdf") and "- `margin.png`" in summary
+    # The folder goes into the report, given itself or its parent.
+    for folder in (tmp_path / "f", tmp_path):
+        assert main(["report", "--out", str(folder)]) == 0
+        assert "Robot analysis: arm.urdf" in (folder / "report.html").read_text()
 
 
 @pytest.mark.parametrize(
@@ -92,3 +98,49 @@ def test_analyze_input_errors_are_one_line(tmp_path, capsys, joints, q, message)
     err = capsys.readouterr().err
     assert err.startswith("compliant analyze: error: ") and message in err
     assert err.count("\n") == 1
+
+
+def test_analyze_takes_the_library_s_boxes_amplification_and_structures(tmp_path, capsys):
+    base = [*_robot_files(tmp_path), "--q", "0,0.5,0,-1.4,0,1.2,0"]
+    wide = "m=0.1:2,c=1:20,k=1:100"
+    assert main([*base, "--structure", "pi", "--kp", "0.01", "--ki", "0.02",
+                 "--operator", wide, "--amplification", "3"]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "regulator PI (kp = 0.01, ki = 0.02), amplification 3" in out
+    assert "operator UncertainImpedance(m=(0.1, 2.0), c=(1.0, 20.0), k=(1.0, 100.0)" in out
+    assert main([*base, "--structure", "lead_lag", "--gain", "0.02", "--zero", "2",
+                 "--pole", "20"]) == 0  # fmt: skip
+    assert "regulator LeadLag (gain = 0.02, zero = 2, pole = 20)" in capsys.readouterr().out
+    # A rotational axis needs rotational boxes, named in one line.
+    assert main([*base, "--axis", "rx"]) == 2
+    assert "axis 'rx' needs a rotational one" in capsys.readouterr().err
+    rotational = "m=0.01:0.1,c=0.01:1,k=0.1:10"
+    assert main([*base, "--axis", "rx", "--operator", rotational,
+                 "--environment", "m=0.01:0.1,c=1:10,k=100:1000"]) == 0  # fmt: skip
+    assert "motion='rotational'" in capsys.readouterr().out
+    assert main([*base, "--operator", "m=1:2,c=3"]) == 2
+    assert "m=LO:HI,c=LO:HI,k=LO:HI" in capsys.readouterr().err
+
+
+def test_an_unknown_top_level_option_is_named(capsys):
+    assert main(["--frobnicate"]) == 2
+    assert "unknown option '--frobnicate'" in capsys.readouterr().err
+
+
+def test_each_analyze_warning_is_printed_once_in_the_cli_s_words(tmp_path):
+    """The stretched-up KUKA pose is singular: each warning appears once in the report, and not
+    again as a raw Python warning with a source path (a real process, default warning filters)."""
+    import os
+    import subprocess
+    import sys
+
+    argv = [*_robot_files(tmp_path), "--q", "0,0,0,0,0,0,0"]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONWARNINGS"} | {"MPLBACKEND": "Agg"}
+    done = subprocess.run(
+        [sys.executable, "-m", "compliant.cli", *argv], capture_output=True, text=True, env=env
+    )
+    text = done.stdout + done.stderr
+    assert "Warning:" not in text and ".py:" not in text, done.stderr
+    singular = [line for line in text.splitlines() if "is singular for" in line]
+    assert len(singular) == 2  # the end-effector and the wrist-centre Jacobians, each once
+    assert len({line.split("frame")[1] for line in singular}) == 2

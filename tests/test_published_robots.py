@@ -54,6 +54,20 @@ def _unit_gains(n: int) -> JointControllerGains:
     return JointControllerGains(KP=np.ones(n), KD=np.ones(n), KT=0.0, KS=0.0)
 
 
+def _built(urdf: str, joints: str, frames: InteractionFrames, n: int) -> ElasticJointRobot:
+    """The published robot with the joint data of ``examples/robots/joints`` and unit gains."""
+    data = load_joint_data(ROOT / "examples/robots" / joints)
+    return ElasticJointRobot.from_urdf(
+        _published(urdf),
+        stiffness=data.stiffness,
+        damping=data.damping,
+        rotor_inertia=data.rotor_inertia,
+        gains=_unit_gains(n),
+        frames=frames,
+        locked=data.locked,
+    )
+
+
 def _dh_position(q, a, d, alpha, flange=0.0):
     """Position of the last frame of a modified (Craig) DH chain, then ``flange`` along z."""
     T = np.eye(4)
@@ -81,6 +95,7 @@ def test_compliant_analyze_runs_on_the_published_urdf(robot, tmp_path, capsys):
     assert "each joint's own loop is asymptotically stable (checked)" in out
     assert re.search(r"margin [\d.]+, bounds", out)
     assert "Certified over every frequency of (0, ∞) rad/s" in out
+    assert (tmp_path / "summary.md").is_file()
     assert sorted(p.name for p in tmp_path.glob("*.png")) == [
         "margin.png",
         "nyquist.png",
@@ -91,18 +106,10 @@ def test_compliant_analyze_runs_on_the_published_urdf(robot, tmp_path, capsys):
 def test_the_panda_fingers_are_locked_and_the_flange_is_where_franka_says():
     """Franka's published DH parameters (modified convention) put the flange (panda_link8)
     0.107 m beyond joint 7 (the URDF is not consulted)."""
-    data = load_joint_data(ROOT / "examples/robots/panda.toml")
-    robot = ElasticJointRobot.from_urdf(
-        _published(PANDA[0]),
-        stiffness=data.stiffness,
-        damping=data.damping,
-        rotor_inertia=data.rotor_inertia,
-        gains=_unit_gains(7),
-        frames=InteractionFrames(
-            operator="panda_hand", end_effector="panda_link8", wrist_center="panda_link7"
-        ),
-        locked=data.locked,
+    frames = InteractionFrames(
+        operator="panda_hand", end_effector="panda_link8", wrist_center="panda_link7"
     )
+    robot = _built(PANDA[0], PANDA[1], frames, 7)
     assert robot.n == 7 and "panda_finger_joint1" not in robot.joint_names
     a = [0, 0, 0, 0.0825, -0.0825, 0, 0.088]
     d = [0.333, 0, 0.316, 0, 0.384, 0, 0]
@@ -121,17 +128,9 @@ def test_the_ur5_tool_is_where_universal_robots_says_and_its_low_frequency_admit
     d5 = 0.09465, d6 = 0.0823 m; at q = 0 the tool is at (a2 + a3, −(d4 + d6), d1 − d5) up to
     the base frame's half turn about z. At low frequency the joint controller tracks the
     admittance's velocity command, so Y_eo(jω) → β_o/c_v."""
+    frames = InteractionFrames(operator="wrist_3_link", end_effector="tool0", wrist_center="tool0")
+    robot = _built(UR5[0], UR5[1], frames, 6)
     data = load_joint_data(ROOT / "examples/robots/ur5.toml")
-    robot = ElasticJointRobot.from_urdf(
-        _published(UR5[0]),
-        stiffness=data.stiffness,
-        damping=data.damping,
-        rotor_inertia=data.rotor_inertia,
-        gains=_unit_gains(6),
-        frames=InteractionFrames(
-            operator="wrist_3_link", end_effector="tool0", wrist_center="tool0"
-        ),
-    )
     tool = robot.frame_position(np.zeros(6), "tool0")
     np.testing.assert_allclose(
         np.abs(tool), [0.425 + 0.39225, 0.10915 + 0.0823, abs(0.089159 - 0.09465)], atol=1e-9

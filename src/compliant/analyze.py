@@ -14,17 +14,23 @@ import tomllib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant.errors import ParameterError
 
+if TYPE_CHECKING:
+    from compliant.controllers import Regulator
+    from compliant.uncertainty import UncertainImpedance
+
 __all__ = [
     "JointData",
     "RobotAnalysis",
     "analyze_robot",
     "load_joint_data",
+    "parse_box",
     "parse_configuration",
     "parse_locks",
 ]
@@ -128,6 +134,49 @@ def load_joint_data(path: str | Path) -> JointData:
     )
 
 
+#: Named impedance boxes of the command line (seed 000, §2.5.2; translational).
+BOX_PRESETS = ("human", "stiff_environment")
+
+
+def parse_box(text: str, axis: str = "z") -> UncertainImpedance:
+    """An impedance box given on the command line: a preset name (:data:`BOX_PRESETS`) or
+    ``m=LO:HI,c=LO:HI,k=LO:HI`` in the units of the axis's motion (kg, N·s/m, N/m for x, y, z;
+    kg·m², N·m·s/rad, N·m/rad for rx, ry, rz).
+
+    Raises
+    ------
+    ParameterError
+        If the text is neither, a preset is asked for a rotational axis, or the ranges do not
+        make a valid box.
+    """
+    from compliant.uncertainty import UncertainImpedance
+
+    rotational = axis in ("rx", "ry", "rz")
+    if text in BOX_PRESETS:
+        if rotational:
+            raise ParameterError(
+                f"the {text!r} box is translational; axis {axis!r} needs a rotational one: "
+                "give m=LO:HI,c=LO:HI,k=LO:HI in kg·m², N·m·s/rad, N·m/rad"
+            )
+        return getattr(UncertainImpedance, text)()
+    ranges = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        lo, colon, hi = value.partition(":")
+        try:
+            if not sep or not colon or key.strip() not in ("m", "c", "k"):
+                raise ValueError
+            ranges[key.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise ParameterError(
+                f"a box is a preset ({', '.join(BOX_PRESETS)}) or m=LO:HI,c=LO:HI,k=LO:HI, got "
+                f"{text!r}"
+            ) from None
+    if set(ranges) != {"m", "c", "k"}:
+        raise ParameterError(f"a box needs the ranges of m, c and k, got {text!r}")
+    return UncertainImpedance(**ranges, motion="rotational" if rotational else "translational")
+
+
 def parse_locks(items: list[str]) -> dict[str, float]:
     """Locked joints given on the command line, ``JOINT=VALUE`` each.
 
@@ -159,7 +208,7 @@ class RobotAnalysis:
     text : str
         The printed report.
     figures : list of Path
-        Figures written.
+        Files written: the figures and ``summary.md``.
     margin : RobustStabilityMargin
         The margin of the regulator on the axis.
     costs : dict of str to float
@@ -184,6 +233,9 @@ def analyze_robot(
     time_constant: float = 0.005,
     amplification: float = 5.0,
     out: str | Path | None = None,
+    regulator: Regulator | None = None,
+    operator: UncertainImpedance | None = None,
+    environment: UncertainImpedance | None = None,
 ) -> RobotAnalysis:
     """Build the robot, check it, and evaluate one admittance regulator's two-port.
 
@@ -200,11 +252,18 @@ def analyze_robot(
     axis : str
         Cartesian axis of the two-port.
     gain, time_constant : float
-        The admittance regulator β_o/c_v (m/(N·s)) and m_v/c_v (s).
+        The admittance regulator β_o/c_v (m/(N·s)) and m_v/c_v (s), without ``regulator``.
     amplification : float
         Force amplification β (eq. 2.23).
     out : str or Path, optional
-        Folder for the figures (none written without it).
+        Folder for the figures and a ``summary.md`` of the report that ``compliant report``
+        includes (none written without it).
+    regulator : Regulator, optional
+        The operator regulator G_o (eq. 2.29 and the other structures); the admittance of
+        ``gain`` and ``time_constant`` by default.
+    operator, environment : UncertainImpedance, optional
+        The boxes of the margin; the human and stiff-environment presets of §2.5.2 by default
+        (translational axes only).
 
     Returns
     -------
@@ -276,10 +335,12 @@ def analyze_robot(
         "  each joint's own loop is asymptotically stable (checked)",
         *(f"  warning: {w.message}" for w in caught),
     ]
-    regulator = Admittance(gain=gain, time_constant=time_constant)
+    if regulator is None:
+        regulator = Admittance(gain=gain, time_constant=time_constant)
     tp = TwoPort.from_robot(robot, qa, regulator_o=regulator, amplification=amplification)
     Y = tp.axis_response(DEFAULT_OMEGA, axis)
-    human, environment = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
+    human = operator if operator is not None else UncertainImpedance.human()
+    environment = environment if environment is not None else UncertainImpedance.stiff_environment()
     res = robust_stability_margin(tp, human, environment, axis=axis)
     costs = {k: float(v) for k, v in performance_costs(tp, axis, amplification).items()}
     if not np.isfinite(costs["C_I"]):
@@ -288,11 +349,11 @@ def analyze_robot(
             "imaginary axis or in the right half-plane)"
         )
     lines += [
-        f"two-port, axis {axis}, admittance β_o/c_v = {gain:g} m/(N·s), m_v/c_v = "
-        f"{time_constant:g} s, amplification {amplification:g}:",
+        f"two-port, axis {axis}, regulator {_regulator_text(regulator)}, amplification "
+        f"{amplification:g}:",
         f"  C_beta = {costs['C_beta']:.4g} (eq. 2.23), C_T = {costs['C_T']:.4g} (eq. 2.24), "
         f"C_I = {costs['C_I']:.4g} (eq. 2.25)",
-        f"robust stability against the human {human} and the environment {environment}:",
+        f"robust stability against the operator {human} and the environment {environment}:",
         *("  " + line for line in res.summary().splitlines()),
     ]
     figures: list[Path] = []
@@ -305,8 +366,26 @@ def analyze_robot(
         figures.append(
             save_figure(plot_nyquist(DEFAULT_OMEGA, Y, *nominal), folder / "nyquist.png")
         )
+        summary = folder / "summary.md"
+        name = Path(str(urdf)).name if not str(urdf).lstrip().startswith("<") else "URDF text"
+        body = "\n".join(lines)
+        summary.write_text(
+            f"# Robot analysis: {name}\n\n```text\n{body}\n```\n\n## Figures\n\n"
+            + "".join(f"- `{f.name}`\n" for f in figures),
+            encoding="utf-8",
+        )
+        figures.append(summary)
         lines += [f"wrote {f}" for f in figures]
     return RobotAnalysis(text="\n".join(lines), figures=figures, margin=res, costs=costs)
+
+
+def _regulator_text(regulator: Regulator) -> str:
+    """A regulator's structure and parameters, in words."""
+    values = ", ".join(
+        f"{name} = {float(np.asarray(getattr(regulator, name))):g}"
+        for name in regulator.parameter_names
+    )
+    return f"{type(regulator).__name__} ({values})"
 
 
 def parse_configuration(text: str) -> NDArray:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -81,8 +82,8 @@ def _parser() -> argparse.ArgumentParser:
         help="your own robot: the two-port's checks, indices and robust margin",
         description="Build an elastic-joint robot from a URDF and a joint data file (TOML: "
         "stiffness, damping, rotor_inertia lists, optional [gains] KP/KD/KT/KS, wrist_center "
-        "and a [lock] table of joints fixed at a value), and evaluate one admittance "
-        "regulator's two-port at a configuration.",
+        "a [lock] table of joints fixed at a value and a [design] table of the pole-placement "
+        "rule), and evaluate one regulator's two-port at a configuration.",
     )
     ana.add_argument("urdf", type=Path, help="the robot's URDF file")
     ana.add_argument("--joints", type=Path, required=True, help="joint data file (TOML)")
@@ -116,10 +117,55 @@ def _parser() -> argparse.ArgumentParser:
     )
     ana.add_argument("--handle", required=True, help="frame of the operator's force sensor")
     ana.add_argument("--tool", required=True, help="frame of the tool's force sensor")
-    ana.add_argument("--axis", default="z", help="Cartesian axis; default: z")
-    ana.add_argument("--gain", type=float, default=0.017, help="β_o/c_v (m/(N·s)); default: 0.017")
     ana.add_argument(
-        "--time-constant", type=float, default=0.005, help="m_v/c_v (s); default: 0.005"
+        "--axis",
+        default="z",
+        choices=("x", "y", "z", "rx", "ry", "rz"),
+        help="Cartesian axis; default: z (rx, ry, rz need rotational --operator and "
+        "--environment ranges)",
+    )
+    ana.add_argument(
+        "--operator",
+        default="human",
+        metavar="BOX",
+        help="the operator's impedance box: a preset (human, stiff_environment) or "
+        "m=LO:HI,c=LO:HI,k=LO:HI (kg, N·s/m, N/m; kg·m², N·m·s/rad, N·m/rad on a rotational "
+        "axis); default: human, m in [0.1, 4.1] kg, c in [0.01, 41] N·s/m, k in [1, 401] N/m",
+    )
+    ana.add_argument(
+        "--environment",
+        default="stiff_environment",
+        metavar="BOX",
+        help="the environment's impedance box, as --operator; default: stiff_environment, "
+        "m in [0.1, 1] kg, c in [50, 300] N·s/m, k in [4e4, 2.6e5] N/m",
+    )
+    ana.add_argument(
+        "--amplification",
+        type=float,
+        default=5.0,
+        help="force amplification β = β_o/β_e (G_e = G_o/β); default: 5",
+    )
+    ana.add_argument(
+        "--structure",
+        default="admittance",
+        choices=("admittance", "pi", "lead_lag"),
+        help="regulator structure (eq. 2.29; G = kp + ki/s; eq. 2.32); default: admittance",
+    )
+    ana.add_argument("--kp", type=float, default=0.017, help="pi: kp (m/(N·s)); default: 0.017")
+    ana.add_argument("--ki", type=float, default=0.01, help="pi: ki (m/(N·s²)); default: 0.01")
+    ana.add_argument("--zero", type=float, default=1.0, help="lead_lag: z (rad/s); default: 1")
+    ana.add_argument("--pole", type=float, default=1.0, help="lead_lag: p (rad/s); default: 1")
+    ana.add_argument(
+        "--gain",
+        type=float,
+        default=0.017,
+        help="admittance: β_o/c_v; lead_lag: K_u (m/(N·s)); default: 0.017",
+    )
+    ana.add_argument(
+        "--time-constant",
+        type=float,
+        default=0.005,
+        help="admittance: m_v/c_v (s); default: 0.005",
     )
     ana.add_argument("--out", type=Path, help="folder for the figures")
     sim = sub.add_parser("simulate", help="time-domain interaction simulations")
@@ -234,6 +280,17 @@ def _study_run(spec_path: Path, out: Path, scheduler: str | None, workers: int |
         print(path)
 
 
+def _regulator(args: argparse.Namespace) -> object:
+    """The operator regulator of ``analyze``'s options."""
+    from compliant.controllers import PI, Admittance, LeadLag
+
+    if args.structure == "pi":
+        return PI(kp=args.kp, ki=args.ki)
+    if args.structure == "lead_lag":
+        return LeadLag(gain=args.gain, zero=args.zero, pole=args.pole)
+    return Admittance(gain=args.gain, time_constant=args.time_constant)
+
+
 def _study_schedule(
     store: Path, out: Path, structure: str, axis: str, schedule_time_constant: bool
 ) -> None:
@@ -328,7 +385,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     Input errors of the study commands (a malformed study file, a results directory of
     another study) are printed as one line and give exit code 2.
     """
-    args = _parser().parse_args(_with_option_values(list(sys.argv[1:] if argv is None else argv)))
+    given = _with_option_values(list(sys.argv[1:] if argv is None else argv))
+    if given and given[0].startswith("-") and given[0] not in ("-h", "--help", "--version"):
+        # argparse would report the missing command instead of the unknown option.
+        print(
+            f"compliant: error: unknown option {given[0]!r}; see compliant --help", file=sys.stderr
+        )
+        return 2
+    args = _parser().parse_args(given)
     command = {"study": f"study {getattr(args, 'action', '')}",
                "simulate": f"simulate {getattr(args, 'scenario', '')}"}.get(
         args.command, args.command
@@ -344,6 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 DESIGN_OPTIONS,
                 analyze_robot,
                 load_joint_data,
+                parse_box,
                 parse_configuration,
                 parse_locks,
             )
@@ -351,17 +416,25 @@ def main(argv: Sequence[str] | None = None) -> int:
             joints = load_joint_data(args.joints)
             locks = {**joints.locked, **parse_locks(args.lock)}
             given = {k: getattr(args, k) for k in DESIGN_OPTIONS if getattr(args, k) is not None}
-            report = analyze_robot(
-                args.urdf,
-                dataclasses.replace(joints, locked=locks, design={**joints.design, **given}),
-                parse_configuration(args.q),
-                handle=args.handle,
-                tool=args.tool,
-                axis=args.axis,
-                gain=args.gain,
-                time_constant=args.time_constant,
-                out=args.out,
-            )
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                report = analyze_robot(
+                    args.urdf,
+                    dataclasses.replace(joints, locked=locks, design={**joints.design, **given}),
+                    parse_configuration(args.q),
+                    handle=args.handle,
+                    tool=args.tool,
+                    axis=args.axis,
+                    amplification=args.amplification,
+                    out=args.out,
+                    regulator=_regulator(args),
+                    operator=parse_box(args.operator, args.axis),
+                    environment=parse_box(args.environment, args.axis),
+                )
+            # Each warning once, in the report's words (the report lists those it caught).
+            for text in dict.fromkeys(str(w.message) for w in caught):
+                if text not in report.text:
+                    print(f"compliant analyze: warning: {text}", file=sys.stderr)
             print(report.text)
         elif args.command == "simulate":
             _simulate(args)

@@ -89,8 +89,9 @@ def write_report(out_dir: str | Path, filename: str = "report.html") -> Path:
     Parameters
     ----------
     out_dir : str or Path
-        Directory whose sub-folders (or their sub-folders) hold a ``summary.md`` and PNG
-        figures (as written by ``compliant reproduce`` and ``compliant study run``).
+        Directory that holds, or whose sub-folders (or their sub-folders) hold, a
+        ``summary.md`` and PNG figures (as written by ``compliant reproduce``, ``compliant
+        study run`` and ``compliant analyze --out``).
     filename : str
         Name of the report inside ``out_dir``.
 
@@ -110,7 +111,9 @@ def write_report(out_dir: str | Path, filename: str = "report.html") -> Path:
         raise ReportInputError(f"output directory {str(root)!r} does not exist")
     # A result folder, or one folder below it (a study store keeps its summary in summary/).
     folders = [
-        p.parent for pattern in ("*/summary.md", "*/*/summary.md") for p in root.glob(pattern)
+        p.parent
+        for pattern in ("summary.md", "*/summary.md", "*/*/summary.md")
+        for p in root.glob(pattern)
     ]
     if not folders:
         raise ReportInputError(
@@ -118,7 +121,7 @@ def write_report(out_dir: str | Path, filename: str = "report.html") -> Path:
             "`compliant reproduce kazerooni --out DIR` or `compliant reproduce amplification` first"
         )
     rank = {name: i for i, name in enumerate(SECTION_ORDER)}
-    keys = {f: f.relative_to(root).as_posix() for f in folders}
+    keys = {f: f.relative_to(root).as_posix() if f != root else root.name for f in folders}
     folders.sort(key=lambda f: (rank.get(keys[f].split("/")[0], len(rank)), keys[f]))
     anchors = [keys[f].replace("/", "-") for f in folders]
     sections = [_section(f, a) for f, a in zip(folders, anchors, strict=True)]

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
 import pytest
 
 from compliant import __version__
@@ -144,3 +147,35 @@ def test_each_analyze_warning_is_printed_once_in_the_cli_s_words(tmp_path):
     singular = [line for line in text.splitlines() if "is singular for" in line]
     assert len(singular) == 2  # the end-effector and the wrist-centre Jacobians, each once
     assert len({line.split("frame")[1] for line in singular}) == 2
+
+
+def test_analyze_figures_explain_the_margin(tmp_path, monkeypatch):
+    """A regulator with κ* < 1 (β_o/c_v = 0.1 on the KUKA at this pose): κ(ω) is drawn densely
+    enough that its lowest point sits on the margin line, and the two-port's band covers ω*. A
+    capped regulator: the margin figure says what limits it instead of staying blank."""
+    import compliant.plotting.frequency as frequency
+    from compliant.analyze import analyze_robot, load_joint_data
+
+    figures = {}
+    save = frequency.save_figure
+
+    def keep(fig, path):
+        figures[Path(path).name] = fig
+        return save(fig, path)
+
+    monkeypatch.setattr(frequency, "save_figure", keep)
+    files = _robot_files(tmp_path)
+    joints = load_joint_data(Path(files[3]))
+    q = [0.0, 0.5, 0.0, -1.4, 0.0, 1.2, 0.0]
+    kw = dict(handle="lwr_operator_sensor", tool="lwr_ee_sensor", out=tmp_path / "f")
+    res = analyze_robot(Path(files[1]), joints, q, gain=0.1, time_constant=0.005, **kw).margin
+    assert res.upper < 1 and res.capped_by == ""
+    ax = figures["margin.png"].axes[0]
+    kappa = ax.lines[0].get_ydata()
+    assert np.nanmin(kappa) == pytest.approx(float(res.margin), rel=0.01)
+    twoport = figures["twoport.png"].axes[0]
+    assert max(twoport.lines[0].get_xdata()) >= float(res.critical_frequency)
+    capped = analyze_robot(Path(files[1]), joints, q, gain=0.017, time_constant=0.005, **kw)
+    assert capped.margin.capped_by == "mass"
+    texts = " ".join(t.get_text() for t in figures["margin.png"].axes[0].texts)
+    assert "is at least 1.05 at every frequency analysed" in texts and "mass" in texts

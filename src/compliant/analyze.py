@@ -360,8 +360,31 @@ def analyze_robot(
     if out is not None:
         folder = Path(out)
         folder.mkdir(parents=True, exist_ok=True)
-        figures.append(save_figure(plot_twoport_entries(DEFAULT_OMEGA, Y), folder / "twoport.png"))
-        figures.append(save_figure(plot_margin_curve(res), folder / "margin.png"))
+        critical = float(res.critical_frequency)
+        # The figures' band covers the critical frequency; κ(ω) is drawn densely about it.
+        top = max(DEFAULT_OMEGA[-1], 3.0 * critical) if np.isfinite(critical) else DEFAULT_OMEGA[-1]
+        w_plot = np.logspace(np.log10(DEFAULT_OMEGA[0]), np.log10(top), 400)
+        figures.append(
+            save_figure(
+                plot_twoport_entries(w_plot, tp.axis_response(w_plot, axis)),
+                folder / "twoport.png",
+            )
+        )
+        dense = None
+        if np.isfinite(critical) and critical > 0:
+            around = np.logspace(np.log10(critical) - 0.5, np.log10(critical) + 0.5, 401)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a grid, for the figure only
+                dense = robust_stability_margin(
+                    tp,
+                    human,
+                    environment,
+                    omega=np.unique(np.concatenate([res.omega, around, [critical]])),
+                    axis=axis,
+                    search="grid",
+                    extend=False,
+                )
+        figures.append(save_figure(plot_margin_curve(res, curve=dense), folder / "margin.png"))
         nominal = tuple(human.nominal), tuple(environment.nominal)
         figures.append(
             save_figure(plot_nyquist(DEFAULT_OMEGA, Y, *nominal), folder / "nyquist.png")

@@ -101,8 +101,20 @@ def plot_margin_map(
     return fig
 
 
+#: What limits a capped margin (``capped_by``), in words for the figure.
+_LIMITS = {
+    "mass": "the mass cap (a mass of the scaled boxes reaches zero there)",
+    "zero frequency": "a real closed-loop pole crossing s = 0",
+    "infinite frequency": "closed-loop roots escaping through s = ∞",
+}
+
+
 def plot_margin_curve(
-    result: RobustStabilityMargin, index: tuple[int, ...] = (), *, ax: Axes | None = None
+    result: RobustStabilityMargin,
+    index: tuple[int, ...] = (),
+    *,
+    ax: Axes | None = None,
+    curve: RobustStabilityMargin | None = None,
 ) -> Figure:
     """κ(ω) of one two-port with its margin, and the μ bounds when computed.
 
@@ -112,23 +124,44 @@ def plot_margin_curve(
     index : tuple of int
         Which two-port of a batch (``()`` for a single one).
     ax : Axes, optional
+    curve : RobustStabilityMargin, optional
+        κ(ω) to draw instead of ``result``'s own: the same two-port on a denser grid (e.g.
+        around the critical frequency, where the certified search found the margin between
+        the grid's points), for a single two-port.
 
     Returns
     -------
     Figure
         κ(ω) = smallest box scale with a zero at jω (exact) and 1/μ_upper, 1/μ_lower (μ
-        method) on the analysed grid; the horizontal line is the margin.
+        method) on the analysed grid; the horizontal line is the margin. Where κ(ω) reaches
+        the cap at every frequency (nothing to draw), the figure says so and what sets the cap.
     """
     fig, ax = _figure_axes(ax)
-    w = np.asarray(result.omega)
-    curve = np.asarray(result.per_frequency)[index]
-    ax.loglog(w, np.where(np.isfinite(curve), curve, np.nan), label=f"κ(ω) ({result.method})")
+    source = curve if curve is not None else result
+    w = np.asarray(source.omega)
+    values = np.asarray(source.per_frequency)[index if curve is None else ()]
+    finite = np.isfinite(values)
+    ax.loglog(w, np.where(finite, values, np.nan), label=f"κ(ω) ({result.method})")
     if result.mu_upper is not None and result.mu_lower is not None:
         with np.errstate(divide="ignore"):
             ax.loglog(w, 1.0 / np.asarray(result.mu_upper)[index], "--", label="1/μ upper")
             ax.loglog(w, 1.0 / np.asarray(result.mu_lower)[index], ":", label="1/μ lower")
     margin = float(np.asarray(result.margin)[index])
-    ax.axhline(margin, color="black", lw=0.8, label=f"margin {margin:.4g}")
+    capped = str(np.asarray(result.capped_by)[index])
+    reason = f" ({capped})" if capped else ""
+    ax.axhline(margin, color="black", lw=0.8, label=f"margin {margin:.4g}{reason}")
+    if not finite.any():
+        ax.set_xlim(w[0], w[-1])
+        ax.set_ylim(margin / 10.0, margin * 10.0)
+        ax.text(
+            0.5,
+            0.75,
+            f"κ(ω) is at least {margin:.4g} at every frequency analysed:\nthe margin is "
+            f"limited by {_LIMITS.get(capped, capped or 'the cap')},\nnot by a destabilizing pair",
+            transform=ax.transAxes,
+            ha="center",
+            fontsize="small",
+        )
     critical = float(np.asarray(result.critical_frequency)[index])
     if np.isfinite(critical) and critical > 0:
         ax.axvline(critical, color="grey", lw=0.8, ls="--", label=f"ω* = {critical:.4g} rad/s")

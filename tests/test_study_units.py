@@ -252,3 +252,47 @@ def test_a_structure_builds_its_regulator_grid():
     reg = s.regulator({"gain": np.array([0.01, 0.02]), "zero": np.ones(2), "pole": np.full(2, 2.0)})
     assert isinstance(reg, LeadLag) and reg.batch_shape == (2,)
     np.testing.assert_allclose(reg.dc_gain(), [0.005, 0.01])
+
+
+def test_a_urdf_robot_without_gains_gets_them_designed_at_each_configuration(tmp_path):
+    """As ``compliant analyze`` does: the pole-placement rule at the unit's configuration."""
+    from compliant.robots import design_joint_gains
+    from tests.arm4 import four_dof_urdf
+
+    (tmp_path / "arm.urdf").write_text(four_dof_urdf(), encoding="utf-8")
+    text = """\
+[study]
+axes = ["z"]
+[robot]
+model = "urdf"
+urdf = "arm.urdf"
+stiffness = [2000, 2000, 2000, 2000]
+damping = [2, 2, 2, 2]
+rotor_inertia = [0.5, 0.5, 0.3, 0.1]
+[robot.frames]
+operator = "operator_sensor"
+end_effector = "ee_sensor"
+wrist_center = "wrist"
+[configurations.joints]
+bent = [0.3, 0.6, -0.9, 0.2]
+other = [0.0, 0.9, -1.2, 0.4]
+[[structures]]
+type = "admittance"
+gain = {min = 0.001, max = 0.01, points = 2}
+time_constant = {min = 0.005, max = 0.05, points = 2}
+"""
+    path = tmp_path / "spec.toml"
+    path.write_text(text, encoding="utf-8")
+    spec = StudySpec.from_toml(path)
+    assert spec.robot.gains is None
+    configurations = [np.array([0.3, 0.6, -0.9, 0.2]), np.array([0.0, 0.9, -1.2, 0.4])]
+    for q in configurations:
+        designed = design_joint_gains(spec.robot.build(), q, negative_gains="passive").gains
+        robot = spec.robot.build_at(q)
+        np.testing.assert_array_equal(robot.gains.KP, designed.KP)
+        out = evaluate_unit(spec, q, _unit("admittance", gain=[0.001], time_constant=[0.005]))
+        tp = TwoPort.from_robot(robot, q, regulator_o=Admittance(gain=0.001, time_constant=0.005))
+        m = robust_stability_margin(tp, spec.operator, spec.environment, axis="z")
+        assert out["margin"][0] == pytest.approx(float(m.margin), rel=1e-9)
+    gains_at = [spec.robot.build_at(q).gains.KP for q in configurations]
+    assert not np.array_equal(*gains_at)  # designed per configuration

@@ -165,6 +165,10 @@ def plot_margin_curve(
     critical = float(np.asarray(result.critical_frequency)[index])
     if np.isfinite(critical) and critical > 0:
         ax.axvline(critical, color="grey", lw=0.8, ls="--", label=f"ω* = {critical:.4g} rad/s")
+    shown = values[finite]
+    if shown.size and shown.max() < 10.0 * min(shown.min(), margin):
+        # A narrow range of κ reads better on a linear axis (no crowded "9 × 10⁻¹" labels).
+        ax.set_yscale("linear")
     ax.set_xlabel("ω (rad/s)")
     ax.set_ylabel("box scale κ")
     ax.legend(fontsize="small")

@@ -43,10 +43,11 @@ RESULT_FIELDS = (
 )
 
 
-@lru_cache(maxsize=4)
-def _robot(spec: RobotSpec) -> ElasticJointRobot:
-    """The robot of a spec, built once per process."""
-    return spec.build()
+@lru_cache(maxsize=64)
+def _robot(spec: RobotSpec, q: tuple[float, ...]) -> ElasticJointRobot:
+    """The robot of a spec at a configuration (its gains may be designed there), built once
+    per process."""
+    return spec.build_at(np.array(q))
 
 
 def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
@@ -91,7 +92,7 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     structure = spec.structure(unit.structure)
     n = unit.size
     twoport = TwoPort.from_robot(
-        _robot(spec.robot),
+        _robot(spec.robot, tuple(float(x) for x in q)),
         q,
         regulator_o=structure.regulator(unit.parameters),
         amplification=spec.amplification,

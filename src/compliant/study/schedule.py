@@ -59,6 +59,12 @@ def _robot(spec: RobotSpec) -> ElasticJointRobot:
     return spec.build()
 
 
+@lru_cache(maxsize=64)
+def _robot_at(spec: RobotSpec, q: tuple[float, ...]) -> ElasticJointRobot:
+    """The robot whose dynamics the check at ``q`` uses (:meth:`RobotSpec.build_at`)."""
+    return spec.build_at(np.array(q))
+
+
 @dataclass(frozen=True, kw_only=True)
 class GainSchedule:
     """A linear admittance gain schedule in the Cartesian compliance (seed 000, §2.6.1).
@@ -498,7 +504,7 @@ def _verified_stable(
 ) -> tuple[NDArray, NDArray, NDArray]:
     """(stable, margin, lower) of admittances with ``gains`` at ``q``, certified search."""
     twoport = TwoPort.from_robot(
-        _robot(spec.robot),
+        _robot_at(spec.robot, tuple(float(x) for x in q)),
         q,
         regulator_o=Admittance(gain=np.asarray(gains, dtype=float), time_constant=time_constant),
         amplification=spec.amplification,

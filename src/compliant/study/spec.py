@@ -11,6 +11,7 @@ for a file, its line).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -31,6 +32,7 @@ from compliant.robots import (
     ElasticJointRobot,
     InteractionFrames,
     JointControllerGains,
+    design_joint_gains,
     kuka_lwr4,
     kuka_lwr4_trajectory,
     solve_ik_path,
@@ -431,7 +433,10 @@ class RobotSpec:
         entry per joint (eqs. 2.37–2.38); required for "urdf".
     gains : tuple of four tuples of float, optional
         Joint-controller gains (K_P in N·m/rad, K_D in N·m·s/rad, K_T dimensionless, K_S in s)
-        of eq. 2.40; required for "urdf".
+        of eq. 2.40. Without them a "urdf" robot's gains are designed at each configuration by
+        the pole-placement rule, as ``compliant analyze`` designs them
+        (:func:`~compliant.robots.design_joint_gains` with its passive fallback;
+        :meth:`build_at`).
     frames : tuple of three str, optional
         Frames (operator sensor, end-effector sensor, wrist centre) of the ports (§2.3);
         required for "urdf".
@@ -456,7 +461,7 @@ class RobotSpec:
     def __post_init__(self) -> None:
         model = _choice("model", self.model, ("kuka_lwr4", "urdf"))
         if model == "urdf":
-            for name in ("urdf", "stiffness", "damping", "rotor_inertia", "gains", "frames"):
+            for name in ("urdf", "stiffness", "damping", "rotor_inertia", "frames"):
                 if getattr(self, name) is None:
                     raise _fail(name, "is required for model = 'urdf'")
         elif self.urdf is not None or self.frames is not None:
@@ -492,16 +497,22 @@ class RobotSpec:
     def build(self) -> ElasticJointRobot:
         """The robot (seed 000, app. 2.9.1).
 
+        A "urdf" robot without ``gains`` carries unit gains here (K_P = K_D = 1, K_T = K_S =
+        0): enough for its kinematics and compliance (eq. 2.36), not for its dynamics, which
+        :meth:`build_at` gives.
+
         Raises
         ------
         ParameterError, URDFParseError, FrameNotFoundError
             As :class:`~compliant.robots.ElasticJointRobot` raises them.
         """
-        gains = (
-            None
-            if self.gains is None
-            else JointControllerGains(**dict(zip(self.GAIN_NAMES, self.gains, strict=True)))
-        )
+        if self.gains is not None:
+            gains = JointControllerGains(**dict(zip(self.GAIN_NAMES, self.gains, strict=True)))
+        elif self.model == "urdf":
+            n = len(self.stiffness or ())
+            gains = JointControllerGains(KP=np.ones(n), KD=np.ones(n), KT=0.0, KS=0.0)
+        else:
+            gains = None
         if self.model == "kuka_lwr4":
             return kuka_lwr4(
                 stiffness=self.stiffness,
@@ -520,6 +531,21 @@ class RobotSpec:
                 operator=operator, end_effector=end_effector, wrist_center=wrist_center
             ),
         )
+
+    def build_at(self, q: ArrayLike) -> ElasticJointRobot:
+        """The robot whose dynamics a configuration's units use: :meth:`build`, with the joint
+        gains designed at ``q`` by the pole-placement rule when a "urdf" robot gives none.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            The configuration (rad).
+        """
+        robot = self.build()
+        if self.gains is not None or self.model != "urdf":
+            return robot
+        design = design_joint_gains(robot, q, negative_gains="passive")
+        return dataclasses.replace(robot, gains=design.gains)
 
     def checked_build(self) -> ElasticJointRobot:
         """:meth:`build`, with the robot's errors reported as the field they come from.

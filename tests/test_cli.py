@@ -179,3 +179,33 @@ def test_analyze_figures_explain_the_margin(tmp_path, monkeypatch):
     assert capped.margin.capped_by == "mass"
     texts = " ".join(t.get_text() for t in figures["margin.png"].axes[0].texts)
     assert "is at least 1.05 at every frequency analysed" in texts and "mass" in texts
+    for name in ("margin.png", "twoport.png", "nyquist.png"):
+        assert not _overlapping_tick_labels(figures[name]), name
+    # The check sees overlaps where there are some: 60 labelled ticks on a small axis.
+    from matplotlib.figure import Figure
+
+    crowded = Figure(figsize=(2, 2))
+    ax = crowded.add_subplot()
+    ax.set_xticks(np.arange(60))
+    assert _overlapping_tick_labels(crowded)
+
+
+def _overlapping_tick_labels(fig) -> list[tuple[str, str]]:
+    """Pairs of visible tick labels of one axis whose drawn boxes overlap."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    pairs = []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            labels = [
+                t for t in axis.get_ticklabels(which="both") if t.get_visible() and t.get_text()
+            ]
+            boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in labels]
+            for i, (a, box_a) in enumerate(boxes):
+                for b, box_b in boxes[i + 1 :]:
+                    if box_a.overlaps(box_b):
+                        pairs.append((a, b))
+    return pairs

@@ -209,3 +209,30 @@ def _overlapping_tick_labels(fig) -> list[tuple[str, str]]:
                     if box_a.overlaps(box_b):
                         pairs.append((a, b))
     return pairs
+
+
+def test_analyze_help_states_every_default(capsys):
+    with pytest.raises(SystemExit):
+        main(["analyze", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for expected in ("default: human", "default: stiff_environment", "default: 5",
+                     "default: 0.017", "default: 0.005", "default: admittance", "default: z",
+                     "else 8", "else 0.7", "else 0.5", "else 100"):  # fmt: skip
+        assert expected in text, expected
+
+
+def test_the_pole_placement_parameters_come_from_the_file_and_the_command_line(tmp_path, capsys):
+    base = [*_robot_files(tmp_path), "--q", "0,0.5,0,-1.4,0,1.2,0"]
+
+    def kp() -> str:
+        out = capsys.readouterr().out
+        return next(line for line in out.splitlines() if line.strip().startswith("KP ="))
+
+    assert main(base) == 0
+    default = kp()
+    assert main([*base, "--slow-pair-hz", "4"]) == 0
+    slower = kp()
+    assert slower != default
+    (tmp_path / "joints.toml").write_text(JOINTS + "[design]\nslow_pair_hz = 4\n")
+    assert main(base) == 0
+    assert kp() == slower

@@ -92,6 +92,9 @@ def test_compliant_analyze_runs_on_the_published_urdf(robot, tmp_path, capsys):
     assert main(args) == 0, capsys.readouterr().err
     out = capsys.readouterr().out
     assert "mass matrix M(q): symmetric" in out and "(positive definite)" in out
+    if robot is PANDA:  # the rule's passive fallback, stated with the joints it applies to
+        assert "panda_joint1, panda_joint2, panda_joint3: damping the joint mode" in out
+        assert "left passive (K_T = K_S = 0" in out
     assert "each joint's own loop is asymptotically stable (checked)" in out
     assert re.search(r"margin [\d.]+, bounds", out)
     assert "Certified over every frequency of (0, ∞) rad/s" in out

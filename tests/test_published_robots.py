@@ -1,7 +1,8 @@
 """Robots nobody on this project wrote, as published: the Franka Panda and the UR5 of
 ``example-robot-data`` (pinned in ``constraints.txt``), their URDFs unedited.
 
-``compliant analyze`` runs on each from the command lines of docs/own_robot.md, with the joint
+``compliant analyze`` runs on each (and on the Kinova Jaco², whose joints 1, 4 and 6 are
+continuous) from the command lines of docs/own_robot.md, with the joint
 data files of ``examples/robots/``. The numbers are checked against sources independent of the
 URDF parser: the manufacturers' Denavit–Hartenberg parameters for the tool position, and the
 admittance regulator's gain for the low-frequency two-port. Locked, continuous and mimic joints,
@@ -48,6 +49,9 @@ PANDA = ("panda_description/urdf/panda.urdf", "panda.toml", "-0.3,0.4,0.0,-2.0,0
          "panda_hand", "panda_hand_tcp")  # fmt: skip
 UR5 = ("ur_description/urdf/ur5_robot.urdf", "ur5.toml", "0.0,-1.2,1.5,-1.9,-1.57,0.0",
        "wrist_3_link", "tool0")  # fmt: skip
+#: Joints 1, 4 and 6 of the Jaco² are continuous.
+KINOVA = ("kinova_description/robots/kinova.urdf", "kinova.toml", "0.0,2.9,1.3,-2.07,1.4,0.0",
+          "j2s6s200_link_6", "j2s6s200_end_effector")  # fmt: skip
 
 
 def _unit_gains(n: int) -> JointControllerGains:
@@ -84,7 +88,9 @@ def _dh_position(q, a, d, alpha, flange=0.0):
     return (T @ np.array([0.0, 0.0, flange, 1.0]))[:3]
 
 
-@pytest.mark.parametrize("robot", [PANDA, UR5], ids=["Franka Panda", "UR5"])
+@pytest.mark.parametrize(
+    "robot", [PANDA, UR5, KINOVA], ids=["Franka Panda", "UR5", "Kinova Jaco2 (continuous joints)"]
+)
 def test_compliant_analyze_runs_on_the_published_urdf(robot, tmp_path, capsys):
     urdf, joints, q, handle, tool = robot
     args = ["analyze", str(_published(urdf)), "--joints", str(ROOT / "examples/robots" / joints),

@@ -73,3 +73,24 @@ def test_pull_off_with_link_friction():
     assert result.extra_tool_force > 1.0
     assert abs(result.stiction_time) < 0.05
     assert np.isfinite(result.operator_force_difference)
+
+
+def test_a_run_shorter_than_its_windows_gets_no_verdict(capsys):
+    """0.5 s covers neither the pressing window nor the release: undetermined, not divergent;
+    the command line, asked for a verdict, says why and exits non-zero."""
+    from compliant.cli import main
+    from compliant.simulate.impacts import RELEASE_WINDOW
+
+    short = classify(impact_test(0.017, "rubber", duration=0.5), 0.017, "rubber")
+    assert short.classification == "undetermined" and not short.run.stop_reason
+    assert short.contact_phase is None and short.release_phase is None
+    assert main(["simulate", "impact", "--duration", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "undetermined (run too short" in err and f"--duration >= {RELEASE_WINDOW[1]:g}" in err
+
+
+def test_an_unknown_surface_is_a_typed_error():
+    from compliant.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"unknown surface 'steel'; expected one of"):
+        impact_test(0.017, "steel")

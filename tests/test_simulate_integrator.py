@@ -170,8 +170,9 @@ def test_halving_the_step_changes_the_bounce_by_little():
 def test_settings_are_validated():
     with pytest.raises(ParameterError, match="substeps"):
         IntegratorSettings(sample_time=1e-3, substeps=0)
-    with pytest.raises(ParameterError, match="sample_time"):
-        IntegratorSettings(sample_time=-1.0)
+    for bad in (-1.0, float("inf"), float("nan"), True):
+        with pytest.raises(ParameterError, match="sample_time must be a finite positive"):
+            IntegratorSettings(sample_time=bad)
     with pytest.raises(ParameterError, match="event_tolerance"):
         IntegratorSettings(sample_time=1e-3, event_tolerance=0.5)
     assert IntegratorSettings(sample_time=1e-3, substeps=3).relinearize_every == 3

@@ -83,6 +83,11 @@ def test_vehicle_inputs_are_validated():
         design_vehicle_impedance(
             vehicle, heading=0.0, stiffness_x=[2.0, 1.0], stiffness_y=1.0, stiffness_yaw=1.0
         )
+    for heading in (float("nan"), float("inf"), "0"):
+        with pytest.raises(ParameterError, match="heading must be a finite angle"):
+            design_vehicle_impedance(
+                vehicle, heading=heading, stiffness_x=[1.0], stiffness_y=1.0, stiffness_yaw=1.0
+            )
     run = simulate_tethered_vehicle(
         vehicle,
         ctl,

@@ -372,6 +372,14 @@ def _simulate(args: argparse.Namespace) -> None:
         )
     run = impact_test(args.gain, args.surface, duration=args.duration)
     outcome = classify(run, args.gain, args.surface)
+    if outcome.classification == "undetermined":
+        from compliant.simulate.impacts import RELEASE_WINDOW
+
+        raise ParameterError(
+            f"β_o/c_v = {args.gain:g} on {args.surface}: undetermined (run too short: the "
+            f"classes are measured up to {RELEASE_WINDOW[1]:g} s, needs --duration >= "
+            f"{RELEASE_WINDOW[1]:g}, got {args.duration:g})"
+        )
     print(
         f"β_o/c_v = {args.gain:g} on {args.surface}: {outcome.classification} "
         f"(pressing: {outcome.contact_class}, after release: {outcome.release_class}; "

@@ -45,6 +45,7 @@ from typing import Literal
 import numpy as np
 
 from compliant.controllers import Admittance
+from compliant.errors import ParameterError
 from compliant.robots import KUKA_LWR4_POSES, ElasticJointRobot, kuka_lwr4
 from compliant.robust import RobustStabilityMargin, robust_stability_margin
 from compliant.simulate.bilateral import (
@@ -114,7 +115,7 @@ TOLERANCE = 0.05
 #: Envelope growth rate above which a residual oscillation is called divergent (1/s).
 GROWTH = 0.5
 
-Classification = Literal["settled", "sustained oscillation", "divergent"]
+Classification = Literal["settled", "sustained oscillation", "divergent", "undetermined"]
 
 
 def firm_operator(force: float = 20.0, release: float = RELEASE) -> Operator:
@@ -232,8 +233,11 @@ class ImpactOutcome:
     surface : str
         Key of :data:`SURFACES`.
     run : BilateralRun
-    classification : {"settled", "sustained oscillation", "divergent"}
-        The worse of the two phases (a safety stop is divergent).
+    classification : {"settled", "sustained oscillation", "divergent", "undetermined"}
+        The worse of the two phases (a safety stop is divergent); "undetermined" for a run
+        that ended, without a safety stop, before the windows the classes are measured on
+        (:data:`RELEASE_WINDOW` ends at 3 s): no class is given from data the run does not
+        have.
     contact_phase, release_phase : PhaseMetrics or None
         Metrics on :data:`WINDOW` (pressing, measured against the mean contact force) and on
         :data:`RELEASE_WINDOW` (free motion with the hand after the release, measured
@@ -267,7 +271,7 @@ class ImpactOutcome:
     itae: float
 
 
-_RANK = {"settled": 0, "sustained oscillation": 1, "divergent": 2}
+_RANK = {"settled": 0, "sustained oscillation": 1, "divergent": 2, "undetermined": 3}
 
 
 def classify(run: BilateralRun, gain: float, surface: str) -> ImpactOutcome:
@@ -296,7 +300,8 @@ def classify(run: BilateralRun, gain: float, surface: str) -> ImpactOutcome:
     free = PhaseMetrics.of(run, RELEASE_WINDOW) if reached else None
     if press is None or free is None:
         press_class = free_class = "not reached"
-        label: Classification = "divergent"
+        # A safety stop is divergence; a run that merely ended early has no verdict.
+        label: Classification = "divergent" if run.stop_reason else "undetermined"
         ratio = settle = float("nan")
     else:
         press_class = press.label(max(press.mean_environment, 1e-9), pressing=True)
@@ -328,7 +333,7 @@ def classify(run: BilateralRun, gain: float, surface: str) -> ImpactOutcome:
         settling_time=settle,
         mean_ratio=ratio,
         peak_force=float(contact.max()),
-        itae=itae if label != "divergent" else float("inf"),
+        itae=itae if label not in ("divergent", "undetermined") else float("inf"),
     )
 
 
@@ -371,6 +376,10 @@ def impact_test(
     """
     robot = kuka_lwr4() if robot is None else robot
     q0 = KUKA_LWR4_POSES[pose]
+    if isinstance(surface, str) and surface not in SURFACES:
+        raise ParameterError(
+            f"unknown surface {surface!r}; expected one of {sorted(SURFACES)} or a ContactLaw"
+        )
     law = SURFACES[surface][0] if isinstance(surface, str) else surface
     tool = robot.frame_position(q0, robot.frames.end_effector)
     loop = AdmittanceLoop.amplification(gain, TIME_CONSTANT)

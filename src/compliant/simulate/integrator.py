@@ -171,8 +171,15 @@ class IntegratorSettings:
     max_events_per_sample: int = 64
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.sample_time, int | float) and self.sample_time > 0):
-            raise ParameterError(f"sample_time must be positive (s), got {self.sample_time!r}")
+        if not (
+            isinstance(self.sample_time, int | float)
+            and not isinstance(self.sample_time, bool)
+            and np.isfinite(self.sample_time)
+            and self.sample_time > 0
+        ):
+            raise ParameterError(
+                f"sample_time must be a finite positive time (s), got {self.sample_time!r}"
+            )
         for name, low in (("substeps", 1), ("relinearize_every", 0), ("max_events_per_sample", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:

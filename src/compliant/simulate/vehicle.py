@@ -301,6 +301,10 @@ def design_vehicle_impedance(
     for name, value in (("stiffness_y", stiffness_y), ("stiffness_yaw", stiffness_yaw)):
         if not (np.isfinite(value) and value > 0):
             raise ParameterError(f"{name} must be positive, got {value!r}")
+    if isinstance(heading, bool) or not (
+        isinstance(heading, int | float | np.floating) and np.isfinite(heading)
+    ):
+        raise ParameterError(f"heading must be a finite angle (rad), got {heading!r}")
     plant = vehicle.linear_model(heading)
     designs = []
     for k in kx:

@@ -309,7 +309,7 @@ def test_the_classical_tests_are_nested_inside_the_certified_margin(study):
     accepted = [comparison.accepted[name] for name in TESTS]
     for tighter, looser in itertools.pairwise(accepted):
         assert not np.any(tighter & ~looser)  # passive ⇒ Llewellyn ⇒ Z-width ⇒ margin
-    assert comparison.contradictions == []
+    assert comparison.contradictions == [] and comparison.nested
     counts = [comparison.counts[name] for name in TESTS]
     assert counts == sorted(counts)
     # The seed's claim in numbers: the classical tests accept fewer regulators (§2.1).
@@ -345,7 +345,7 @@ def test_a_classical_acceptance_the_margin_rejects_is_listed_with_its_destabiliz
     assert list(np.asarray(margins.complementary_stable)) == [True, False]
     lenient = replace(tests, passive=np.array([True, True]))
     out = classical_comparison(lenient, margins, {"C_T": np.array([1.0, 2.0])})
-    assert [c["index"] for c in out.contradictions] == [(1,)]
+    assert [c["index"] for c in out.contradictions] == [(1,)] and not out.nested
     listed = out.contradictions[0]
     assert listed["test"] == "passivity" and listed["margin"] < 1
     assert listed["verdict"] == "not complementary stable"

@@ -13,6 +13,7 @@ contradict it, and is listed with the destabilizing operator and environment the
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,9 @@ class ClassicalComparison:
     contradictions : list of dict
         Regulators a classical test accepts and the margin rejects: index, test, margin and
         the destabilizing operator and environment (m, c, k of each).
+    nested : bool
+        Every regulator a test accepts is accepted by each less conservative one (passive ⊆
+        Llewellyn ⊆ Z-width ⊆ margin), as checked on the map.
     band : tuple of float
         Frequencies of the classical tests (rad/s): they are decided on that grid only.
     """
@@ -63,6 +67,7 @@ class ClassicalComparison:
     best: dict[str, dict[str, tuple[float, tuple[int, ...] | None]]]
     contradictions: list[dict[str, object]]
     band: tuple[float, float]
+    nested: bool
 
 
 def classical_comparison(
@@ -122,6 +127,7 @@ def classical_comparison(
         best=best,
         contradictions=contradictions,
         band=(float(tests.omega[0]), float(tests.omega[-1])),
+        nested=all(not np.any(accepted[a] & ~accepted[b]) for a, b in itertools.pairwise(TESTS)),
     )
 
 
@@ -187,9 +193,12 @@ def classical_lines(
                 f"{c['margin']:.4g} ({c['verdict']}); {pair}"
             )
     else:
-        lines.append(
-            "- Every regulator a classical test accepts is complementary stable: the tests are "
-            "nested as the theory says (passive ⇒ absolutely stable ⇒ Z-width test ⇒ "
-            "complementary stable)."
-        )
+        lines.append("- Every regulator a classical test accepts is complementary stable.")
+    lines.append(
+        "- The accepted sets are nested on this map (passive ⊆ Llewellyn ⊆ Z-width test ⊆ "
+        "margin), as the guarantees are."
+        if comparison.nested
+        else "- The accepted sets are NOT nested on this map (passive ⊆ Llewellyn ⊆ Z-width "
+        "test ⊆ margin fails somewhere)."
+    )
     return lines

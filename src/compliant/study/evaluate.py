@@ -45,9 +45,13 @@ RESULT_FIELDS = (
 
 @lru_cache(maxsize=64)
 def _robot(spec: RobotSpec, q: tuple[float, ...]) -> ElasticJointRobot:
-    """The robot of a spec at a configuration (its gains may be designed there), built once
-    per process."""
     return spec.build_at(np.array(q))
+
+
+def robot_at(spec: RobotSpec, q: NDArray) -> ElasticJointRobot:
+    """The robot of a spec at a configuration (:meth:`RobotSpec.build_at`: its gains may be
+    designed there), built once per process and configuration."""
+    return _robot(spec, tuple(float(x) for x in np.asarray(q).ravel()))
 
 
 def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
@@ -92,7 +96,7 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     structure = spec.structure(unit.structure)
     n = unit.size
     twoport = TwoPort.from_robot(
-        _robot(spec.robot, tuple(float(x) for x in q)),
+        robot_at(spec.robot, q),
         q,
         regulator_o=structure.regulator(unit.parameters),
         amplification=spec.amplification,

@@ -122,7 +122,9 @@ def _dataset(
             for name in RESULT_FIELDS:
                 data[name][c, j] = np.asarray(block[name]).reshape(shape)
             verdict = verdicts(block)
-            codes = np.array([VERDICTS.index(v) for v in verdict.ravel()], dtype=np.int8)
+            codes = np.full(verdict.shape, -1, dtype=np.int8)
+            for code, name in enumerate(VERDICTS):
+                codes[verdict == name] = code
             data["verdict"][c, j] = codes.reshape(shape)
             stable = verdict == Verdict.COMPLEMENTARY_STABLE
             data["complementary_stable"][c, j] = stable.reshape(shape)

@@ -34,6 +34,7 @@ from compliant.errors import (
 )
 from compliant.robots import ElasticJointRobot
 from compliant.robust import robust_stability_margin
+from compliant.study.evaluate import robot_at
 from compliant.study.results import StudyResults
 from compliant.study.spec import TRANSLATIONAL_AXES, ParameterGrid, RobotSpec, StudySpec
 from compliant.study.store import atomic_write
@@ -57,12 +58,6 @@ BACKOFF_FACTORS = 1.0 - 0.02 * np.arange(50)
 @lru_cache(maxsize=4)
 def _robot(spec: RobotSpec) -> ElasticJointRobot:
     return spec.build()
-
-
-@lru_cache(maxsize=64)
-def _robot_at(spec: RobotSpec, q: tuple[float, ...]) -> ElasticJointRobot:
-    """The robot whose dynamics the check at ``q`` uses (:meth:`RobotSpec.build_at`)."""
-    return spec.build_at(np.array(q))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -504,7 +499,7 @@ def _verified_stable(
 ) -> tuple[NDArray, NDArray, NDArray]:
     """(stable, margin, lower) of admittances with ``gains`` at ``q``, certified search."""
     twoport = TwoPort.from_robot(
-        _robot_at(spec.robot, tuple(float(x) for x in q)),
+        robot_at(spec.robot, q),
         q,
         regulator_o=Admittance(gain=np.asarray(gains, dtype=float), time_constant=time_constant),
         amplification=spec.amplification,

@@ -5,7 +5,7 @@ import pytest
 
 from compliant.controllers import Admittance
 from compliant.errors import ShapeError
-from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
+from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4, kuka_lwr4_trajectory
 from compliant.robust import (
     Verdict,
     complementary_stability,
@@ -203,3 +203,29 @@ def test_the_verdict_rule(inputs, expected):
     assert str(margin_verdict(**args)).startswith(expected)
     batch = margin_verdict(**{k: np.full((2, 3), v) for k, v in args.items()})
     assert batch.shape == (2, 3) and np.all(np.char.startswith(batch, expected))
+
+
+def test_a_sets_margin_is_the_same_bits_whatever_batch_it_is_evaluated_in():
+    """The study evaluates a set's margin in whatever batch a pruned search asks for it and
+    relies on getting the bits an exhaustive chunk gives: each bracket is searched on its own
+    (a fixed number of levels per round), not with a budget shared by the batch. The chunk is
+    the seventh of the full study's admittance grid at the first configuration of Fig. 2.13;
+    with a budget shared by the batch, its set 96 has another margin alone (by 1.5e-8)."""
+    q = kuka_lwr4_trajectory()[0]
+    robot = kuka_lwr4()
+    gain, tau = np.meshgrid(
+        np.geomspace(1e-3, 0.3, 50), np.geomspace(0.005, 0.2, 50), indexing="ij"
+    )
+    gain, tau = gain.ravel()[1500:1750], tau.ravel()[1500:1750]
+    box = (UncertainImpedance.human(), UncertainImpedance.stiff_environment())
+
+    def margins(index):
+        reg = Admittance(gain=gain[index], time_constant=tau[index])
+        tp = TwoPort.from_robot(robot, q, regulator_o=reg, amplification=5.0)
+        m = robust_stability_margin(tp, *box, axis="z")
+        return np.stack([np.atleast_1d(m.upper), np.atleast_1d(m.lower)])
+
+    everything = margins(np.arange(gain.size))
+    picked = np.array([3, 96, 130, 201])
+    assert np.array_equal(margins(picked), everything[:, picked])
+    assert np.array_equal(margins(np.array([96])), everything[:, [96]])

@@ -34,7 +34,7 @@ from compliant.study import (
 )
 from compliant.study.store import _with_file_checksum, unit_checksum
 from compliant.study.units import chunk_grid
-from tests.tiny_study import N_UNITS, assert_same_results
+from tests.tiny_study import PLANNED_UNITS, assert_same_results
 
 #: Environment of the command-line runs: this one without any thread variable.
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -92,7 +92,7 @@ def test_a_dask_local_cluster_gives_identical_results(reference, spec_path, tmp_
         StudySpec.from_toml(spec_path), tmp_path / "dask", executor=executor, progress=None
     )
     assert dask_run.executor == "Dask LocalCluster, 2 workers"
-    assert dask_run.computed == N_UNITS
+    assert dask_run.computed == run.units
     assert_same_results(dask_run.results, run.results)
 
 
@@ -210,14 +210,14 @@ def test_a_run_killed_with_sigkill_resumes_at_once(reference, spec_path, tmp_pat
         time.sleep(0.05)
     assert not _alive(workers), "worker processes outlived the killed run"
     finished = len(list((out / "units").glob("*.npz")))
-    assert finished < N_UNITS, "the run finished every unit before it was killed"
+    assert finished < run.units, "the run finished every unit before it was killed"
     assert not (out / "results" / "optimum.csv").exists()
 
     second = subprocess.run(command, env=BASE_ENV, capture_output=True, text=True, timeout=300)
     assert second.returncode == 0, second.stderr
     reused = sum(int(n) for n in re.findall(r"units, (\d+) reused from the store", second.stderr))
-    assert reused == finished >= (2 if level == 0 else N_UNITS // 2 + 1)
-    assert re.search(rf"done: {N_UNITS} units, {reused} reused", second.stderr)
+    assert reused == finished >= (2 if level == 0 else PLANNED_UNITS[0] + 1)
+    assert re.search(rf"done: {run.units} units, {reused} reused", second.stderr)
     assert not list((out / "units").glob(".*.tmp"))
     assert_same_results(StudyResults.load(out), run.results)
 
@@ -270,7 +270,7 @@ def test_a_damaged_unit_is_reported_and_recomputed(reference, spec_path, tmp_pat
     run, _ = reference
     store = tmp_path / "copy"
     shutil.copytree(run.store, store)
-    key = "L0-admittance-c001-z-k0002"
+    key = "L0-admittance-c000-z-k0002"
     damage, reason = CORRUPTIONS[corruption]
     damage(store / "units" / f"{key}.npz")
     stream = io.StringIO()
@@ -281,7 +281,7 @@ def test_a_damaged_unit_is_reported_and_recomputed(reference, spec_path, tmp_pat
     assert len(lines) == 1, stream.getvalue()
     assert reason in lines[0] and "computing it again" in lines[0]
     assert "Traceback" not in stream.getvalue()
-    assert (again.reused, again.computed) == (N_UNITS - 1, 1)
+    assert (again.reused, again.computed) == (run.units - 1, 1)
     assert (store / "units" / f"{key}.npz.corrupt").is_file()
     assert_same_results(again.results, run.results)
 
@@ -294,7 +294,7 @@ def test_a_change_of_any_byte_or_a_rewrite_is_refused(reference, tmp_path):
     spec = run.results.spec
     structure = spec.structure("admittance")
     values = {k: g.values() for k, g in structure.grids.items()}
-    unit = chunk_grid(spec, structure, values, level=0, configuration=1, axis="z")[2]
+    unit = chunk_grid(spec, structure, values, level=0, configuration=0, axis="z")[2]
     store = ResultsStore.open(run.store)
     source = store.unit_path(unit)
     intact = source.read_bytes()
@@ -336,7 +336,7 @@ def test_a_run_killed_while_creating_its_store_starts_again(reference, spec_path
     (store / "units").mkdir(parents=True)
     (store / "spec.toml").write_text(spec_path.read_text())
     again = run_study(StudySpec.from_toml(spec_path), store, progress=None)
-    assert again.computed == N_UNITS
+    assert again.computed == run.units
     assert_same_results(again.results, run.results)
 
 

@@ -35,19 +35,32 @@ from compliant.study import (
 from compliant.study.results import FLAGS
 from compliant.twoport import TwoPort
 from compliant.twoport.indices import global_cost
-from tests.tiny_study import N_UNITS, TINY, assert_same_results
+from tests.tiny_study import PLANNED_UNITS, TINY, assert_same_results
 
 # -- the results ----------------------------------------------------------------------------
 
 
 def test_a_run_evaluates_every_unit_and_reports_progress(reference):
     run, text = reference
-    assert (run.units, run.reused, run.computed) == (N_UNITS, 0, N_UNITS)
-    assert "level 0: 16 units, 0 reused from the store" in text
-    assert re.search(r"level 1: 16/16 units, [0-9.]+ units/s, elapsed \S+, ETA \S+", text)
-    assert run.unit_seconds.shape == (N_UNITS,) and np.all(run.unit_seconds > 0)
-    assert run.unit_sizes.sum() == 2 * 2 * (36 + 8)
-    assert set(run.stage_seconds) == {"configurations", "level 0", "level 1", "assembly"}
+    assert (run.reused, run.computed) == (0, run.units)
+    assert run.units == len(list((run.store / "units").glob("*.npz")))
+    assert f"level 0: {PLANNED_UNITS[0]} units, 0 reused from the store" in text
+    n1 = PLANNED_UNITS[1]
+    assert re.search(rf"level 1: {n1}/{n1} units, [0-9.]+ units/s, elapsed \S+, ETA \S+", text)
+    assert re.search(r"level 0 margins, round 1: \d+ units", text)
+    assert run.unit_seconds.shape == (run.units,) and np.all(run.unit_seconds > 0)
+    # Every set once in a full or costs unit, and each set a margin unit evaluated once more.
+    evaluated = sum(int((ds.evaluated == 1).sum()) for dss in run.results.datasets.values()
+                    for ds in dss)  # fmt: skip
+    assert run.unit_sizes.sum() == 2 * 2 * (36 + 8) + evaluated - 36
+    assert set(run.stage_seconds) == {
+        "configurations",
+        "level 0",
+        "level 0 margins",
+        "level 1",
+        "level 1 margins",
+        "assembly",
+    }
 
 
 def test_the_datasets_are_labelled(reference, spec_path):
@@ -60,8 +73,13 @@ def test_the_datasets_are_labelled(reference, spec_path):
     assert ds.gain.attrs["units"] == "m/(N·s)" and ds.time_constant.attrs["units"] == "s"
     for name in FLAGS:
         assert ds[name].dtype == np.int8
-        assert set(np.unique(ds[name].values)) <= {0, 1}
-        assert ds[name].attrs["flag_meanings"] == "false true"
+        assert set(np.unique(ds[name].values)) <= {-1, 0, 1}
+        assert ds[name].attrs["flag_meanings"] == "not_evaluated false true"
+    # The mapped block (first configuration) in full; the other sets say which had a margin.
+    assert np.all(ds.evaluated.sel(configuration="fig_2_13").values == 1)
+    assert set(np.unique(ds.evaluated.values)) <= {0, 1}
+    skipped = ds.evaluated.values == 0
+    assert np.all(ds.nominal_stable.values[skipped] == -1)
     coded = (*FLAGS, "capped_by", "verdict")
     for level in run.results.datasets["admittance"]:
         for name, variable in level.data_vars.items():
@@ -70,12 +88,17 @@ def test_the_datasets_are_labelled(reference, spec_path):
                 name in coded and "flag_meanings" in variable.attrs
             ), name
     assert ds.compliance.attrs["units"] == "m/N"
-    meanings = ds.verdict.attrs["flag_meanings"].split()
-    verdicts = {meanings[v] for v in np.unique(ds.verdict.values)}
-    assert verdicts <= {"complementary_stable", "not_complementary_stable", "nominally_unstable"}
+    meaning = dict(zip(ds.verdict.attrs["flag_values"], ds.verdict.attrs["flag_meanings"].split()))
+    verdicts = {meaning[v] for v in np.unique(ds.verdict.values)}
+    assert verdicts <= {
+        "complementary_stable",
+        "not_complementary_stable",
+        "nominally_unstable",
+        "not_evaluated_its_costs_cannot_beat_a_verified_optimum",
+    }
     np.testing.assert_array_equal(
         ds.complementary_stable.values == 1,
-        ds.verdict.values == meanings.index("complementary_stable"),
+        ds.verdict.values == {m: v for v, m in meaning.items()}["complementary_stable"],
     )
     assert ds.attrs["spec_toml"] == spec_path.read_text(encoding="utf-8")
     assert ds.attrs["spec_digest"] == spec.digest
@@ -204,8 +227,9 @@ def test_a_rerun_reuses_every_unit(reference, spec_path):
     again = run_study(
         StudySpec.from_toml(spec_path), run.store, executor=LocalExecutor(1), progress=stream
     )
-    assert (again.reused, again.computed) == (N_UNITS, 0)
-    assert "level 0: 16 units, 16 reused from the store" in stream.getvalue()
+    assert (again.reused, again.computed) == (run.units, 0)
+    n0 = PLANNED_UNITS[0]
+    assert f"level 0: {n0} units, {n0} reused from the store" in stream.getvalue()
     assert_same_results(again.results, run.results)
 
 
@@ -219,7 +243,7 @@ def test_lost_units_are_recomputed_identically(reference, spec_path, tmp_path):
     again = run_study(
         StudySpec.from_toml(spec_path), store, executor=LocalExecutor(1), progress=None
     )
-    assert (again.reused, again.computed) == (N_UNITS - len(lost), len(lost))
+    assert (again.reused, again.computed) == (run.units - len(lost), len(lost))
     assert_same_results(again.results, run.results)
 
 
@@ -252,7 +276,7 @@ def test_results_of_an_unfinished_run_are_refused(reference, tmp_path):
     store = tmp_path / "partial"
     shutil.copytree(run.store, store)
     shutil.rmtree(store / "results")
-    with pytest.raises(StudyIncompleteError, match=f"{N_UNITS} finished units but no results"):
+    with pytest.raises(StudyIncompleteError, match=f"{run.units} finished units but no results"):
         StudyResults.load(store)
 
 

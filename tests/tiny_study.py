@@ -1,6 +1,6 @@
 """The tiny study the study tests share: two poses, the z axis, the admittance on a 6 × 6 grid
-and the lead/lag on 2 × 2 × 2, one refinement level, 60 frequencies, chunks of 6 sets (32
-units, a few seconds on two cores). The fixtures ``spec_path`` and ``reference`` (an
+and the lead/lag on 2 × 2 × 2, one refinement level, 60 frequencies, chunks of 6 sets, pruned
+evaluation (a few seconds on two cores). The fixtures ``spec_path`` and ``reference`` (an
 uninterrupted run on the default executor) are in ``conftest.py``."""
 
 from __future__ import annotations
@@ -44,8 +44,9 @@ frequency = {min = 1e-2, max = 1e2, points = 60}
 [execution]
 chunk_size = 6
 """
-#: Per configuration and level: 6 admittance units and 2 lead/lag units.
-N_UNITS = 2 * 2 * (6 + 2)
+#: Units each level plans before its margins: level 0 the mapped admittance block in full
+#: (6 units of 6 sets) and three costs units; level 1 four costs units.
+PLANNED_UNITS = (6 + 3, 4)
 
 
 def assert_same_results(a: StudyResults, b: StudyResults) -> None:

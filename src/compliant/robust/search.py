@@ -28,10 +28,10 @@ __all__ = [
 
 #: Maximum zoom rounds around the critical frequency (each shrinks the bracket 4x).
 REFINE_ROUNDS = 16
-#: Exact tests per round of the κ search, shared among the pairs still open.
-ROUND_TESTS = 4096
-#: Most κ levels tested per pair and round.
-MAX_LEVELS_PER_ROUND = 15
+#: κ levels tested per pair and round (a (m+1)-ary search). Fixed, so that a pair's bracket
+#: depends on that pair alone, not on how many others share the call: a parameter set's
+#: margin is the same bits whatever batch it is evaluated in.
+LEVELS_PER_ROUND = 3
 #: A pruned grid search first brackets every SCOUT_STEP-th frequency.
 SCOUT_STEP = 4
 
@@ -99,14 +99,12 @@ def kappa_brackets(
         active = active[hi[active] - lo[active] > tol * hi[active]]
         if not active.size:
             break
-        # m levels per pair and round (a (m+1)-ary search): few pairs cost their rounds' fixed
-        # overhead, not their tests, so they get more levels per round.
-        m = int(np.clip(ROUND_TESTS // active.size, 1, MAX_LEVELS_PER_ROUND))
+        m = LEVELS_PER_ROUND
         frac = np.arange(1, m + 1) / (m + 1)
         lo_a, hi_a = lo[active], hi[active]
         levels = lo_a[:, None] + (hi_a - lo_a)[:, None] * frac
         top = near_top[active]
-        if top.any() and m > 1:
+        if top.any():
             gaps = 0.5 * (2.0 * tol) ** (np.arange(m) / (m - 1))
             levels[top] = hi_a[top, None] - (hi_a - lo_a)[top, None] * gaps
             near_top[active] = False

@@ -369,6 +369,7 @@ def read_spec(text: str, *, source: str | None, base: Path) -> StudySpec:
         search=margin_node.get("search", "str", "certified"),
         extend=margin_node.get("extend", "bool", True),
         frequency=_frequency(margin_node, "frequency", None),
+        evaluation=margin_node.get("evaluation", "str", "pruned"),
     )
     margin_node.finish()
 

@@ -39,7 +39,7 @@ SEED_TABLE_2_1 = {
 }
 #: The evaluated fields a comparison reads: RESULT_FIELDS but the code of what bounds the margin.
 _FIELDS = tuple(f for f in RESULT_FIELDS if f != "capped_by")
-_BOOLEAN = ("nominal_stable", "certified", "band_closed")
+_BOOLEAN = ("evaluated", "nominal_stable", "certified", "band_closed")
 
 
 def dataset_block(
@@ -73,7 +73,8 @@ def dataset_block(
     block = {}
     for name in _FIELDS:
         values = sel[name].values.ravel()
-        block[name] = values.astype(bool) if name in _BOOLEAN else values
+        # Flags are −1 ("not evaluated"), 0 or 1: only 1 is true.
+        block[name] = values == 1 if name in _BOOLEAN else values
     return params, block
 
 

@@ -22,13 +22,14 @@ from compliant.study.spec import RobotSpec, StudySpec
 from compliant.study.units import Unit
 from compliant.twoport import TwoPort, performance_costs
 
-__all__ = ["CAPPED_BY", "RESULT_FIELDS", "evaluate_unit"]
+__all__ = ["CAPPED_BY", "COST_FIELDS", "MARGIN_FIELDS", "RESULT_FIELDS", "evaluate_unit"]
 
 #: What bounds a margin (``capped_by`` of :class:`~compliant.robust.RobustStabilityMargin`),
 #: by its code in the results.
 CAPPED_BY = tuple(str(c) for c in CappedBy)
-#: The arrays :func:`evaluate_unit` returns, one entry per parameter set.
-RESULT_FIELDS = (
+#: What a margin unit returns, one entry per parameter set (``evaluated``: True).
+MARGIN_FIELDS = (
+    "evaluated",
     "nominal_stable",
     "certified",
     "band_closed",
@@ -37,10 +38,11 @@ RESULT_FIELDS = (
     "margin_upper",
     "critical_frequency",
     "capped_by",
-    "C_beta",
-    "C_T",
-    "C_I",
 )
+#: What a costs unit returns.
+COST_FIELDS = ("C_beta", "C_T", "C_I")
+#: The arrays of a fully evaluated set (a ``"full"`` unit returns all of them).
+RESULT_FIELDS = (*MARGIN_FIELDS, *COST_FIELDS)
 
 
 @lru_cache(maxsize=64)
@@ -56,6 +58,11 @@ def robot_at(spec: RobotSpec, q: NDArray) -> ElasticJointRobot:
 
 def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     """Nominal stability, robust stability margin and costs of every parameter set of a unit.
+
+    A ``"full"`` unit returns all of :data:`RESULT_FIELDS`, a ``"margin"`` unit
+    :data:`MARGIN_FIELDS` and a ``"costs"`` unit :data:`COST_FIELDS`. A set's margin does not
+    depend on the other sets of its unit (the searches bracket each set on its own), so a set
+    evaluated in a margin unit has the same bits as in a full one.
 
     The operator regulator G_o has the unit's parameters (β_o = 1 in its gain) and the
     environment regulator is G_e = G_o/β with β = ``spec.amplification`` (§2.5.2). The margin
@@ -78,8 +85,9 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     Returns
     -------
     dict of str to ndarray, each of shape (unit.size,)
-        ``nominal_stable``, ``certified`` and ``band_closed`` (bool: the verdict covers
-        (0, ∞), :attr:`~compliant.robust.RobustStabilityMargin.band_closed`); ``margin``,
+        ``evaluated`` (True), ``nominal_stable``, ``certified`` and ``band_closed`` (bool:
+        the verdict covers (0, ∞),
+        :attr:`~compliant.robust.RobustStabilityMargin.band_closed`); ``margin``,
         ``margin_lower`` and ``margin_upper`` (dimensionless, NaN for a nominally unstable
         loop, which has no margin);
         ``critical_frequency`` (rad/s, NaN when capped or unstable); ``capped_by`` (int8
@@ -94,7 +102,6 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
 def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     """:func:`evaluate_unit` with the thread count already fixed."""
     structure = spec.structure(unit.structure)
-    n = unit.size
     twoport = TwoPort.from_robot(
         robot_at(spec.robot, q),
         q,
@@ -102,6 +109,27 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
         amplification=spec.amplification,
     )
     out: dict[str, NDArray] = {}
+    if unit.kind in ("full", "margin"):
+        out.update(_margins(spec, twoport, unit))
+    if unit.kind in ("full", "costs"):
+        out.update(
+            performance_costs(
+                twoport,
+                unit.axis,
+                spec.amplification,
+                spec.cost_omega,
+                tau=spec.cost.itae_horizon,
+                n_samples=spec.cost.itae_samples,
+                reference=spec.cost.itae_reference,
+            )
+        )
+    return out
+
+
+def _margins(spec: StudySpec, twoport: TwoPort, unit: Unit) -> dict[str, NDArray]:
+    """The :data:`MARGIN_FIELDS` of a unit's sets."""
+    n = unit.size
+    out: dict[str, NDArray] = {"evaluated": np.ones(n, dtype=bool)}
     with warnings.catch_warnings():
         # A grid-limited search is the study's stated choice; the results say so.
         warnings.simplefilter("ignore", GridLimitedWarning)
@@ -140,15 +168,4 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
         out["critical_frequency"] = np.asarray(m.critical_frequency, dtype=float).reshape(n)
         capped = np.asarray(m.capped_by).reshape(n)
         out["capped_by"] = np.array([CAPPED_BY.index(str(c)) for c in capped], dtype=np.int8)
-    out.update(
-        performance_costs(
-            twoport,
-            unit.axis,
-            spec.amplification,
-            spec.cost_omega,
-            tau=spec.cost.itae_horizon,
-            n_samples=spec.cost.itae_samples,
-            reference=spec.cost.itae_reference,
-        )
-    )
     return out

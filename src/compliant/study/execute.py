@@ -19,6 +19,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from itertools import count
 from pathlib import Path
 from types import TracebackType
 from typing import Any, Protocol, TextIO
@@ -28,13 +29,19 @@ from numpy.typing import NDArray
 
 from compliant._threads import single_threaded
 from compliant.errors import CorruptUnitError, ParameterError
-from compliant.study.evaluate import evaluate_unit
+from compliant.study.evaluate import MARGIN_FIELDS, evaluate_unit
 from compliant.study.progress import Progress, format_duration
+from compliant.study.pruning import next_requests
 from compliant.study.results import StudyResults, assemble
 from compliant.study.scoring import Block
 from compliant.study.spec import StudySpec
 from compliant.study.store import ResultsStore
 from compliant.study.units import Grids, Unit, chunk_grid, level_zero_grids, refined_grid
+
+#: Parameter sets per costs unit of a pruned evaluation (costs are cheap: fewer, larger units).
+COST_UNIT_SETS = 2500
+
+BlockKey = tuple[int, str, int, str]
 
 __all__ = ["DaskExecutor", "Executor", "LocalExecutor", "StudyRun", "run_study"]
 
@@ -275,15 +282,95 @@ class StudyRun:
     unit_sizes: NDArray
 
 
+def _not_evaluated(n: int) -> dict[str, NDArray]:
+    """The margin fields of sets whose margins are not (yet) computed."""
+    out: dict[str, NDArray] = {}
+    for name in MARGIN_FIELDS:
+        if name in ("evaluated", "nominal_stable", "certified", "band_closed"):
+            out[name] = np.zeros(n, dtype=bool)
+        elif name == "capped_by":
+            out[name] = np.full(n, -1, dtype=np.int8)
+        else:
+            out[name] = np.full(n, np.nan)
+    return out
+
+
 def _gather(
     units: list[Unit], stored: dict[str, dict[str, NDArray]]
 ) -> tuple[dict[str, NDArray], dict[str, NDArray], list[float]]:
-    """Concatenate the results (and parameters) of a grid's units in chunk order."""
+    """Concatenate the results (and parameters) of a grid's units in chunk order; costs
+    units leave the margin fields "not evaluated"."""
     parts = [dict(stored[u.key]) for u in units]
     seconds = [float(p.pop("seconds")) for p in parts]
     block = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     params = {k: np.concatenate([u.parameters[k] for u in units]) for k in units[0].parameters}
+    if "evaluated" not in block:
+        block.update(_not_evaluated(next(iter(params.values())).size))
     return params, block, seconds
+
+
+def _evaluate_units(
+    units: list[Unit],
+    spec: StudySpec,
+    configurations: list[tuple[str, NDArray]],
+    store: ResultsStore,
+    executor: Executor,
+    report: Progress,
+    label: str,
+) -> tuple[dict[str, dict[str, NDArray]], int]:
+    """Results of ``units``: those the store holds intact, the others evaluated on
+    ``executor`` and each written to the store as it finishes; and how many were reused."""
+    stored = _reusable(store, units, report)
+    todo = [u for u in units if u.key not in stored]
+    report.start(label, len(units), len(units) - len(todo))
+    tasks = [(spec, configurations[u.configuration][1], u) for u in todo]
+    for i, (result, elapsed) in executor.map_unordered(timed_evaluate, tasks):
+        stored[todo[i].key] = {**result, "seconds": np.array(elapsed)}
+        store.save(todo[i], stored[todo[i].key])
+        report.advance()
+    report.finish()
+    return stored, len(units) - len(todo)
+
+
+def _margin_units(
+    spec: StudySpec,
+    level: int,
+    n_configurations: int,
+    blocks: dict[BlockKey, tuple[dict[str, NDArray], Block]],
+    counters: dict[BlockKey, int],
+) -> list[Unit]:
+    """The margin units a pruned evaluation asks for next, over levels 0 … ``level``
+    (:func:`~compliant.study.pruning.next_requests` at every configuration and axis)."""
+    units = []
+    for c in range(n_configurations):
+        for a in spec.axes:
+            keys = {
+                s.name: [(k, s.name, c, a) for k in range(level + 1) if (k, s.name, c, a) in blocks]
+                for s in spec.structures
+            }
+            groups = {s: [blocks[k][1] for k in ks] for s, ks in keys.items()}
+            requests = next_requests(
+                groups, spec.cost.weights, spec.cost.normalization, spec.margin.search
+            )
+            for (s, b), positions in sorted(requests.items()):
+                key = keys[s][b]
+                params = blocks[key][0]
+                chunk = counters.get(key, 0)
+                counters[key] = chunk + 1
+                units.append(
+                    Unit(
+                        level=key[0],
+                        structure=s,
+                        configuration=c,
+                        axis=a,
+                        chunk=chunk,
+                        start=0,
+                        parameters={k: v[positions] for k, v in params.items()},
+                        kind="margin",
+                        indices=positions,
+                    )
+                )
+    return units
 
 
 def _reusable(
@@ -360,6 +447,8 @@ def run_study(
             report.message(
                 f"running {spec.name!r} on {executor.describe()}, results in {store.root}"
             )
+            pruned = spec.margin.evaluation == "pruned"
+            counters: dict[BlockKey, int] = {}
             for level in range(spec.refinement.levels + 1):
                 t_level = time.perf_counter()
                 grids = _plan(spec, level, len(configurations), blocks)
@@ -372,27 +461,52 @@ def run_study(
                         level=level,
                         configuration=key[1],
                         axis=key[2],
+                        **(
+                            {}
+                            if not pruned or (level == 0 and key in spec.mapped)
+                            else {"kind": "costs", "chunk_size": COST_UNIT_SETS}
+                        ),
                     )
                     for key, values in grids.items()
                 }
                 units = [u for us in planned.values() for u in us]
-                stored = _reusable(store, units, report)
-                todo = [u for u in units if u.key not in stored]
+                stored, reused = _evaluate_units(
+                    units, spec, configurations, store, executor, report, f"level {level}"
+                )
                 n_units += len(units)
-                n_reused += len(units) - len(todo)
-                report.start(f"level {level}", len(units), len(units) - len(todo))
-                tasks = [(spec, configurations[u.configuration][1], u) for u in todo]
-                for i, (result, elapsed) in executor.map_unordered(timed_evaluate, tasks):
-                    stored[todo[i].key] = {**result, "seconds": np.array(elapsed)}
-                    store.save(todo[i], stored[todo[i].key])
-                    report.advance()
-                report.finish()
+                n_reused += reused
                 for (s, c, a), us in planned.items():
                     params, block, unit_seconds = _gather(us, stored)
                     blocks[(level, s, c, a)] = (params, block)
                     seconds += unit_seconds
                     sizes += [u.size for u in us]
                 stages[f"level {level}"] = time.perf_counter() - t_level
+                if not pruned:
+                    continue
+                t_margins = time.perf_counter()
+                for round_ in count(1):
+                    units = _margin_units(spec, level, len(configurations), blocks, counters)
+                    if not units:
+                        break
+                    stored, reused = _evaluate_units(
+                        units,
+                        spec,
+                        configurations,
+                        store,
+                        executor,
+                        report,
+                        f"level {level} margins, round {round_}",
+                    )
+                    n_units += len(units)
+                    n_reused += reused
+                    for u in units:
+                        block = blocks[(u.level, u.structure, u.configuration, u.axis)][1]
+                        result = stored[u.key]
+                        for name in MARGIN_FIELDS:
+                            block[name][u.positions] = result[name]
+                        seconds.append(float(result["seconds"]))
+                        sizes.append(u.size)
+                stages[f"level {level} margins"] = time.perf_counter() - t_margins
         t_assembly = time.perf_counter()
         with single_threaded():
             results = assemble(spec, configurations, levels, blocks)

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from compliant.errors import StudyIncompleteError
 from compliant.robust.result import Verdict
 from compliant.study.evaluate import CAPPED_BY, RESULT_FIELDS
-from compliant.study.scoring import COSTS, Block, admissible, score, verdicts
+from compliant.study.scoring import NOT_EVALUATED, COSTS, Block, admissible, score, verdicts
 from compliant.study.spec import TRANSLATIONAL_AXES, StructureSpec, StudySpec
 from compliant.study.store import ResultsStore, atomic_write
 from compliant.study.units import Grids
@@ -42,11 +42,20 @@ from compliant.study.units import Grids
 __all__ = ["FLAGS", "VERDICTS", "StudyResults", "assemble"]
 
 #: Variables stored as int8 flags.
-FLAGS = ("nominal_stable", "certified", "band_closed", "complementary_stable", "admissible")
-#: The verdicts, by their code in the ``verdict`` variable.
-VERDICTS = tuple(str(v) for v in Verdict)
+FLAGS = (
+    "evaluated",
+    "nominal_stable",
+    "certified",
+    "band_closed",
+    "complementary_stable",
+    "admissible",
+)
+#: The verdicts, by their code in the ``verdict`` variable: those of the margin
+#: (:class:`~compliant.robust.Verdict`) and that of a set a pruned evaluation left out.
+VERDICTS = (*(str(v) for v in Verdict), NOT_EVALUATED)
 
 _ATTRS: dict[str, dict[str, str]] = {
+    "evaluated": {"long_name": "margin computed (false: not needed for the optimum, pruned)"},
     "nominal_stable": {"long_name": "nominal coupled loop stable (closed-loop poles)"},
     "certified": {"long_name": "certified margin search closed (on the band of band_closed)"},
     "band_closed": {"long_name": "the margin's verdict covers all frequencies (0, inf)"},
@@ -84,6 +93,11 @@ def _compliance(spec: StudySpec, configurations: Sequence[tuple[str, NDArray]]) 
     robot = spec.robot.build()
     idx = [TRANSLATIONAL_AXES.index(a) for a in spec.axes]
     return np.array([np.diag(robot.cartesian_compliance(q))[idx] for _, q in configurations])
+
+
+def _flag_name(verdict: str) -> str:
+    """A verdict as one CF flag meaning (words joined by underscores)."""
+    return "_".join(verdict.replace(":", "").replace(",", "").split())
 
 
 def _dataset(
@@ -129,24 +143,25 @@ def _dataset(
             stable = verdict == Verdict.COMPLEMENTARY_STABLE
             data["complementary_stable"][c, j] = stable.reshape(shape)
             data["admissible"][c, j] = admissible(block, spec.margin.search).reshape(shape)
+            # A set without a margin has no margin flags: −1, "not evaluated".
+            skipped = ~np.asarray(block["evaluated"], dtype=bool).reshape(shape)
+            for name in (*FLAGS[1:], "capped_by"):
+                data[name][c, j][skipped] = -1
             for name in _SCORED:
                 data[name][c, j] = extra[name].reshape(shape)
     variables = {}
     for name, values in data.items():
         attrs = dict(_ATTRS[name])
         if name in FLAGS:
-            flags = [-1, 0, 1] if refined else [0, 1]
-            attrs["flag_values"] = np.array(flags, dtype=np.int8)
-            attrs["flag_meanings"] = ("not_evaluated " if refined else "") + "false true"
+            attrs["flag_values"] = np.array([-1, 0, 1], dtype=np.int8)
+            attrs["flag_meanings"] = "not_evaluated false true"
         elif name == "capped_by":
-            codes = list(range(-1 if refined else 0, len(CAPPED_BY)))
-            attrs["flag_values"] = np.array(codes, dtype=np.int8)
-            attrs["flag_meanings"] = ("not_evaluated " if refined else "") + _CAPPED_NAMES
+            attrs["flag_values"] = np.arange(-1, len(CAPPED_BY), dtype=np.int8)
+            attrs["flag_meanings"] = "not_evaluated " + _CAPPED_NAMES
         elif name == "verdict":
-            codes = list(range(-1 if refined else 0, len(VERDICTS)))
-            attrs["flag_values"] = np.array(codes, dtype=np.int8)
-            meanings = " ".join(v.replace(" ", "_") for v in VERDICTS)
-            attrs["flag_meanings"] = ("not_evaluated " if refined else "") + meanings
+            attrs["flag_values"] = np.arange(-1, len(VERDICTS), dtype=np.int8)
+            meanings = " ".join(_flag_name(v) for v in VERDICTS)
+            attrs["flag_meanings"] = "not_refined " + meanings
         variables[name] = (dims, values, attrs)
     kind = structure.kind
     coords: dict[str, object] = {
@@ -230,7 +245,8 @@ def _optimum_rows(
                         sum(admissible(blocks[k][1], spec.margin.search).sum() for k in keys)
                     ),
                     "n_ranked": int(sum(scored[k]["ranked"].sum() for k in keys)),
-                    "n_evaluated": int(sum(blocks[k][1]["margin"].size for k in keys)),
+                    "n_sets": int(sum(blocks[k][1]["margin"].size for k in keys)),
+                    "n_evaluated": int(sum(blocks[k][1]["evaluated"].sum() for k in keys)),
                 }
                 best: tuple[float, tuple[int, str, int, str], int] | None = None
                 for key in keys:
@@ -269,7 +285,9 @@ class StudyResults:
         parameters, raw and normalized costs, ``global_cost``, ``margin``, ``margin_lower``,
         ``critical_frequency``, ``capped_by``, ``compliance`` (eq. 2.36 along the axis),
         ``n_stable`` (complementary-stable sets), ``n_ranked`` (those whose weighted costs are
-        all defined) and ``n_evaluated``. Where no set is ranked, ``level`` is −1 and the
+        all defined), ``n_sets`` and ``n_evaluated`` (sets with a margin; fewer than
+        ``n_sets`` in a pruned evaluation, whose ``n_stable`` and ``n_ranked`` count the
+        evaluated sets only). Where no set is ranked, ``level`` is −1 and the
         values NaN.
     """
 

@@ -20,29 +20,44 @@ from numpy.typing import NDArray
 from compliant.robust.result import Verdict, margin_verdict
 from compliant.twoport.indices import normalize_costs
 
-__all__ = ["COSTS", "admissible", "optimum", "score", "verdicts"]
+__all__ = [
+    "COSTS",
+    "NOT_EVALUATED",
+    "admissible",
+    "normalized_parts",
+    "optimum",
+    "score",
+    "verdicts",
+    "weighted_total",
+]
 
 #: The raw costs of eqs. 2.23–2.25, in the order of the weights w.
 COSTS = ("C_beta", "C_T", "C_I")
 
 Block = Mapping[str, NDArray]
 
+#: The verdict of a set whose margin a pruned evaluation did not compute: its costs cannot
+#: make it an optimum, nor move the normalization (:mod:`compliant.study.pruning`).
+NOT_EVALUATED = "not evaluated: its costs cannot beat a verified optimum"
+
 
 def verdicts(block: Block) -> NDArray:
-    """The verdict of every evaluated set (:func:`~compliant.robust.margin_verdict`).
+    """The verdict of every set (:func:`~compliant.robust.margin_verdict`).
 
     Parameters
     ----------
     block : mapping of str to ndarray
-        Evaluated sets: ``nominal_stable``, ``certified``, ``band_closed``, ``margin_lower``,
-        ``margin_upper`` (:func:`~compliant.study.evaluate_unit`).
+        Sets: ``nominal_stable``, ``certified``, ``band_closed``, ``margin_lower``,
+        ``margin_upper`` (:func:`~compliant.study.evaluate_unit`), and ``evaluated`` where
+        some sets have no margin (every set has one without it).
 
     Returns
     -------
     ndarray of str
-        Values of :class:`~compliant.robust.Verdict`.
+        Values of :class:`~compliant.robust.Verdict`, and :data:`NOT_EVALUATED` where
+        ``evaluated`` is False.
     """
-    return np.asarray(
+    verdict = np.asarray(
         margin_verdict(
             nominal_stable=block["nominal_stable"],
             lower=block["margin_lower"],
@@ -51,6 +66,9 @@ def verdicts(block: Block) -> NDArray:
             band_closed=block["band_closed"],
         )
     )
+    if "evaluated" not in block:
+        return verdict
+    return np.where(np.asarray(block["evaluated"], dtype=bool), verdict, NOT_EVALUATED)
 
 
 def admissible(block: Block, search: str) -> NDArray:
@@ -76,6 +94,22 @@ def admissible(block: Block, search: str) -> NDArray:
     if search == "certified":
         return verdict == Verdict.COMPLEMENTARY_STABLE
     return (verdict == Verdict.COMPLEMENTARY_STABLE) | (verdict == Verdict.STABLE_ON_BAND_ONLY)
+
+
+def normalized_parts(costs: NDArray, lo: float, hi: float) -> NDArray:
+    """(|C| − C_min)/(C_max − C_min), 1 in place of a zero span (eqs. 2.27–2.28, as
+    :func:`~compliant.twoport.normalize_costs` computes it)."""
+    span = hi - lo if hi > lo else 1.0
+    return (np.abs(np.asarray(costs, dtype=float)) - lo) / span
+
+
+def weighted_total(parts: Mapping[str, NDArray], weights: NDArray) -> NDArray:
+    """Σ w_i C̄_i over the indices of positive weight, in the order of :data:`COSTS` (eq. 2.26)."""
+    total: NDArray | float = 0.0
+    for i, name in enumerate(COSTS):
+        if weights[i] > 0:
+            total = total + weights[i] * parts[name]
+    return np.asarray(total)
 
 
 def _rankable(block: Block, search: str, weights: NDArray) -> NDArray:
@@ -134,11 +168,8 @@ def score(
                 normalized[name] = [np.full(v.shape, np.nan) for v in valid]
         for k, (name_s, mask) in enumerate((n, m) for n in scope for m in masks[n]):
             parts = {f"{name}_norm": normalized[name][k] for name in COSTS}
-            total = np.zeros(mask.shape)
-            for i, name in enumerate(COSTS):
-                if w[i] > 0:
-                    total = total + w[i] * parts[f"{name}_norm"]
-            total = np.where(mask, total, np.nan)
+            total = weighted_total({name: parts[f"{name}_norm"] for name in COSTS}, w)
+            total = np.where(mask, np.broadcast_to(total, mask.shape), np.nan)
             out[name_s].append({"ranked": mask, **parts, "global_cost": total})
     return out
 

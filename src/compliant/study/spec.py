@@ -933,6 +933,12 @@ class MarginSpec:
         Extend the grid 2 decades below and 3 above before the search.
     frequency : FrequencyGrid, optional
         Where the search starts; the cost grid (:attr:`CostSpec.frequency`) by default.
+    evaluation : {"pruned", "exhaustive"}
+        Which sets get a margin. "exhaustive": every set. "pruned": the sets the optimum
+        depends on — in cost order, until the least and largest admissible cost of each
+        index and then each structure's least global cost are verified (docs/study.md,
+        "Pruned evaluation"), plus every set of the maps' blocks; the others are "not
+        evaluated". Both give the same optimum table, Table 2.1 and gain schedule.
 
     Raises
     ------
@@ -943,9 +949,11 @@ class MarginSpec:
     search: Literal["certified", "refined", "grid"] = "certified"
     extend: bool = True
     frequency: FrequencyGrid | None = None
+    evaluation: Literal["pruned", "exhaustive"] = "pruned"
 
     def __post_init__(self) -> None:
         _choice("search", self.search, ("certified", "refined", "grid"))
+        _choice("evaluation", self.evaluation, ("pruned", "exhaustive"))
         if not isinstance(self.extend, bool):
             raise _fail("extend", f"must be true or false, got {self.extend!r}")
         if self.frequency is not None and not isinstance(self.frequency, FrequencyGrid):
@@ -953,7 +961,11 @@ class MarginSpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The margin search as it is written in a study file."""
-        out: dict[str, Any] = {"search": self.search, "extend": self.extend}
+        out: dict[str, Any] = {
+            "search": self.search,
+            "extend": self.extend,
+            "evaluation": self.evaluation,
+        }
         if self.frequency is not None:
             out["frequency"] = self.frequency.to_dict()
         return out
@@ -1269,6 +1281,18 @@ class StudySpec:
         """Frequencies where the margin search starts (rad/s)."""
         grid = self.margin.frequency or self.cost.frequency
         return grid.values()
+
+    @property
+    def map_axis(self) -> str:
+        """The axis of the maps and of Table 2.1: z (the seed's), or the first studied."""
+        return "z" if "z" in self.axes else self.axes[0]
+
+    @property
+    def mapped(self) -> tuple[tuple[str, int, str], ...]:
+        """(structure, configuration index, axis) of the level-0 blocks the summary maps:
+        every two-parameter structure at the first configuration on :attr:`map_axis`. A
+        pruned evaluation computes their margins in full."""
+        return tuple((s.name, 0, self.map_axis) for s in self.structures if len(s.grids) == 2)
 
     def structure(self, name: str) -> StructureSpec:
         """The structure named ``name``.

@@ -60,7 +60,7 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
     optimum.to_csv(written[0], index=False)
     first = str(optimum["configuration"].iloc[0])
     # Table 2.1 of seed 000 compares the structures on the z axis: that axis when studied.
-    axis = "z" if "z" in spec.axes else spec.axes[0]
+    axis = spec.map_axis
     search = spec.margin.search
     lines = [
         f"# Optimization study {spec.name!r}",

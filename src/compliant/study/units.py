@@ -2,7 +2,10 @@
 
 A unit is one configuration × one axis × one structure × one chunk of that structure's
 parameter grid at one refinement level; :func:`~compliant.study.evaluate_unit` evaluates it in
-one vectorized call. Level 0 uses the structures' grids. The grid of level k ≥ 1 at a
+one vectorized call. A unit computes everything of its sets (``kind="full"``), their costs
+only (``"costs"``) or their margins only (``"margin"``: the sets a pruned evaluation asks
+for, anywhere in the grid, with their positions in ``indices``). Level 0 uses the structures'
+grids. The grid of level k ≥ 1 at a
 configuration and axis is a deterministic function of the results of levels 0 … k − 1 there
 (:func:`refined_grid`), so a resumed run plans exactly the units an uninterrupted one would.
 """
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,7 +22,7 @@ from numpy.typing import NDArray
 from compliant.study.scoring import Block, optimum, score
 from compliant.study.spec import StructureSpec, StudySpec
 
-__all__ = ["Unit", "chunk_grid", "level_zero_grids", "refined_grid"]
+__all__ = ["Unit", "chunk_grid", "flat_grid", "level_zero_grids", "refined_grid"]
 
 #: (structure name, configuration index, axis) → parameter name → values along that axis.
 Grids = dict[tuple[str, int, str], dict[str, NDArray]]
@@ -44,6 +48,11 @@ class Unit:
         Position of the chunk's first parameter set in the flattened grid.
     parameters : dict of str to ndarray
         Parameter name → values, shape (size,): the chunk's parameter sets.
+    kind : {"full", "costs", "margin"}
+        What is evaluated: everything, the costs, or the margins.
+    indices : ndarray of int, optional
+        A margin unit's positions in the flattened grid (its sets in that order); a
+        ``"full"`` or ``"costs"`` unit holds the positions ``start`` … ``start + size − 1``.
     """
 
     level: int
@@ -53,19 +62,36 @@ class Unit:
     chunk: int
     start: int
     parameters: dict[str, NDArray]
+    kind: Literal["full", "costs", "margin"] = "full"
+    indices: NDArray | None = None
 
     @property
     def key(self) -> str:
-        """Unique, file-name-safe name of the unit, e.g. ``L0-admittance-c003-z-k0002``."""
+        """Unique, file-name-safe name of the unit, e.g. ``L0-admittance-c003-z-k0002``
+        (``-c0002`` for a costs unit, ``-m0002`` for a margin unit)."""
+        tag = {"full": "k", "costs": "c", "margin": "m"}[self.kind]
         return (
             f"L{self.level}-{self.structure}-c{self.configuration:03d}-{self.axis}"
-            f"-k{self.chunk:04d}"
+            f"-{tag}{self.chunk:04d}"
         )
+
+    @property
+    def positions(self) -> NDArray:
+        """Positions of the unit's sets in the flattened grid."""
+        if self.indices is not None:
+            return self.indices
+        return np.arange(self.start, self.start + self.size)
 
     @property
     def size(self) -> int:
         """Number of parameter sets."""
         return int(next(iter(self.parameters.values())).size)
+
+
+def flat_grid(structure: StructureSpec, values: Mapping[str, NDArray]) -> dict[str, NDArray]:
+    """The Cartesian product of ``values``, flattened in C order: parameter → values."""
+    mesh = np.meshgrid(*(np.asarray(values[k]) for k in structure.grids), indexing="ij")
+    return {k: m.ravel() for k, m in zip(structure.grids, mesh, strict=True)}
 
 
 def chunk_grid(
@@ -76,6 +102,8 @@ def chunk_grid(
     level: int,
     configuration: int,
     axis: str,
+    kind: Literal["full", "costs"] = "full",
+    chunk_size: int | None = None,
 ) -> list[Unit]:
     """Split the Cartesian product of ``values`` into units of ``spec.chunk_size`` sets.
 
@@ -93,15 +121,19 @@ def chunk_grid(
         Configuration index.
     axis : str
         Cartesian axis.
+    kind : {"full", "costs"}
+        What the units evaluate.
+    chunk_size : int, optional
+        Sets per unit; ``spec.chunk_size`` by default.
 
     Returns
     -------
     list of Unit
         In chunk order; together they hold every parameter set once, in C order.
     """
-    mesh = np.meshgrid(*(np.asarray(values[k]) for k in structure.grids), indexing="ij")
-    flat = {k: m.ravel() for k, m in zip(structure.grids, mesh, strict=True)}
-    n = mesh[0].size
+    flat = flat_grid(structure, values)
+    n = next(iter(flat.values())).size
+    size = spec.chunk_size if chunk_size is None else chunk_size
     return [
         Unit(
             level=level,
@@ -110,9 +142,10 @@ def chunk_grid(
             axis=axis,
             chunk=c,
             start=start,
-            parameters={k: v[start : start + spec.chunk_size].copy() for k, v in flat.items()},
+            parameters={k: v[start : start + size].copy() for k, v in flat.items()},
+            kind=kind,
         )
-        for c, start in enumerate(range(0, n, spec.chunk_size))
+        for c, start in enumerate(range(0, n, size))
     ]
 
 

@@ -88,7 +88,8 @@ def test_the_datasets_are_labelled(reference, spec_path):
                 name in coded and "flag_meanings" in variable.attrs
             ), name
     assert ds.compliance.attrs["units"] == "m/N"
-    meaning = dict(zip(ds.verdict.attrs["flag_values"], ds.verdict.attrs["flag_meanings"].split()))
+    attrs = ds.verdict.attrs
+    meaning = dict(zip(attrs["flag_values"], attrs["flag_meanings"].split(), strict=True))
     verdicts = {meaning[v] for v in np.unique(ds.verdict.values)}
     assert verdicts <= {
         "complementary_stable",

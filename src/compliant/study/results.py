@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from compliant.errors import StudyIncompleteError
 from compliant.robust.result import Verdict
 from compliant.study.evaluate import CAPPED_BY, RESULT_FIELDS
-from compliant.study.scoring import NOT_EVALUATED, COSTS, Block, admissible, score, verdicts
+from compliant.study.scoring import COSTS, NOT_EVALUATED, Block, admissible, score, verdicts
 from compliant.study.spec import TRANSLATIONAL_AXES, StructureSpec, StudySpec
 from compliant.study.store import ResultsStore, atomic_write
 from compliant.study.units import Grids

@@ -7,10 +7,13 @@ from compliant.controllers import Admittance
 from compliant.errors import ShapeError
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4, kuka_lwr4_trajectory
 from compliant.robust import (
+    Rectangle,
     Verdict,
     complementary_stability,
+    destabilizing_grid_frequency,
     margin_verdict,
     robust_stability_margin,
+    zero_witness,
 )
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance
@@ -229,3 +232,35 @@ def test_a_sets_margin_is_the_same_bits_whatever_batch_it_is_evaluated_in():
     picked = np.array([3, 96, 130, 201])
     assert np.array_equal(margins(picked), everything[:, picked])
     assert np.array_equal(margins(np.array([96])), everything[:, [96]])
+
+
+def test_a_destabilizing_grid_frequency_bounds_the_margin_and_no_other():
+    """Sets with margin < 1 (high gains) get a frequency where the boxes scaled by the level
+    hold a destabilizing pair: a pair (Z_o, Z_e) inside them with det(I + Y Z) = 0 there,
+    checked by the determinant itself. Complementary-stable sets get none: a pair below κ*
+    would contradict their certified margin."""
+    q = KUKA_LWR4_POSES["fig_2_13"]
+    gain, tau = np.meshgrid(np.geomspace(1e-3, 0.3, 6), np.geomspace(0.005, 0.2, 4))
+    reg = Admittance(gain=gain.ravel(), time_constant=tau.ravel())
+    tp = TwoPort.from_robot(kuka_lwr4(), q, regulator_o=reg, amplification=5.0)
+    op, env = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
+    m = robust_stability_margin(tp, op, env, axis="z")
+    level = 1.0 - 2e-6
+    stable, frequency = destabilizing_grid_frequency(tp, op, env, axis="z", level=level)
+    np.testing.assert_array_equal(stable, m.nominal_stable)
+    found = ~np.isnan(frequency)
+    assert found.any() and (stable & ~found).any()
+    assert np.all(m.upper[found] < 1.0)
+    assert not np.any(found & m.certified & (m.lower > level))
+    # The pair at each frequency found, verified on the determinant.
+    w = frequency[found]
+    Y = tp.axis_response_at(np.where(found, frequency, 1.0)[:, None], "z")[found, 0]
+    sides = [Rectangle(c, level * a, level * b) for c, a, b in (op.rectangle(w), env.rectangle(w))]
+    det = Y[:, 0, 0] * Y[:, 1, 1] - Y[:, 0, 1] * Y[:, 1, 0]
+    ok, z_o, z_e = zero_witness(Y[:, 0, 0], Y[:, 1, 1], det, *sides)
+    assert ok.all()
+    f = 1 + Y[:, 0, 0] * z_o + Y[:, 1, 1] * z_e + det * z_o * z_e
+    assert np.all(np.abs(f) < 1e-9 * (1 + np.abs(Y[:, 0, 0] * z_o) + np.abs(det * z_o * z_e)))
+    for z, (c, a, b) in ((z_o, op.rectangle(w)), (z_e, env.rectangle(w))):
+        assert np.all(np.abs((z - c).real) <= level * a * (1 + 1e-9))
+        assert np.all(np.abs((z - c).imag) <= level * b * (1 + 1e-9))

@@ -19,6 +19,7 @@ from compliant.study import (
     fit_gain_schedule,
     run_study,
 )
+from compliant.study.evaluate import WITNESS_LEVEL
 from compliant.study.results import VERDICTS
 from compliant.study.scoring import NOT_EVALUATED
 
@@ -122,14 +123,24 @@ def test_table_2_1_and_the_gain_schedule_are_identical(runs):
 def test_every_set_says_what_was_decided(runs):
     pruned, exhaustive = runs
     skipped_code = VERDICTS.index(NOT_EVALUATED)
+    witnessed_sets = 0
     for name, levels in pruned.results.datasets.items():
         for level, (p, e) in enumerate(zip(levels, exhaustive.results.datasets[name], strict=True)):
             evaluated = p.evaluated.values == 1
             refined = ~np.isnan(p.C_beta.values)
             assert not np.any((e.verdict.values == skipped_code) & refined)
+            # Every set with a margin or a destabilizing pair has the exhaustive verdict.
+            np.testing.assert_array_equal(p.verdict.values[evaluated], e.verdict.values[evaluated])
+            # A pair found on the grid at WITNESS_LEVEL: no margin, an upper bound below 1,
+            # and the exhaustive margin is below 1 too.
+            witnessed = evaluated & (p.nominal_stable.values == 1) & np.isnan(p.margin.values)
+            witnessed_sets += int(witnessed.sum())
+            assert np.all(p.margin_upper.values[witnessed] == WITNESS_LEVEL)
+            assert np.all(e.margin_upper.values[witnessed] < 1.0)
             # Where a margin was computed it is the exhaustive run's, to the bit.
+            margined = evaluated & ~witnessed
             for var in MARGIN_VARIABLES:
-                np.testing.assert_array_equal(p[var].values[evaluated], e[var].values[evaluated])
+                np.testing.assert_array_equal(p[var].values[margined], e[var].values[margined])
             # Where none was, the set says so, with no value that reads like a margin.
             skipped = refined & ~evaluated
             assert np.all(p.verdict.values[skipped] == skipped_code)
@@ -140,6 +151,7 @@ def test_every_set_says_what_was_decided(runs):
             np.testing.assert_array_equal(p.C_I.values, e.C_I.values)
             if level == 0 and name in ("admittance", "pi"):  # the maps: in full
                 assert np.all(p.evaluated.sel(configuration="home", axis="z").values == 1)
+    assert witnessed_sets > 0
 
 
 def test_per_structure_normalization_and_a_zero_weight_give_the_same_optimum(tmp_path):

@@ -2,7 +2,11 @@
 
 from compliant.robust.classical import ClassicalTests, classical_tests
 from compliant.robust.exact import Rectangle, zero_in_rectangles, zero_witness
-from compliant.robust.margin import complementary_stability, robust_stability_margin
+from compliant.robust.margin import (
+    complementary_stability,
+    destabilizing_grid_frequency,
+    robust_stability_margin,
+)
 from compliant.robust.nominal import nominal_stability
 from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, margin_verdict
 
@@ -14,6 +18,7 @@ __all__ = [
     "Verdict",
     "classical_tests",
     "complementary_stability",
+    "destabilizing_grid_frequency",
     "margin_verdict",
     "nominal_stability",
     "robust_stability_margin",

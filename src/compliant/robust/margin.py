@@ -53,6 +53,7 @@ from compliant.robust.problem import (
 from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, margin_verdict
 from compliant.robust.search import (
     certified_brackets,
+    grid_witness,
     kappa_search,
     rectangle_sides,
     refine_critical,
@@ -69,7 +70,13 @@ from compliant.uncertainty import (
 if TYPE_CHECKING:
     import control
 
-__all__ = ["DEFAULT_OMEGA", "complementary_stability", "extended_grid", "robust_stability_margin"]
+__all__ = [
+    "DEFAULT_OMEGA",
+    "complementary_stability",
+    "destabilizing_grid_frequency",
+    "extended_grid",
+    "robust_stability_margin",
+]
 
 
 def _parameters(z: NDArray, omega: NDArray, imp: UncertainImpedance) -> dict[str, NDArray]:
@@ -485,6 +492,62 @@ def _coverage(an: _Analysis, bounds: _Bounds, grid_limited: bool) -> tuple[float
         an.notes.append(text)
         warnings.warn(text, GridLimitedWarning, stacklevel=3)
     return (0.0 if bounds.covered_low else float(w[0])), np.inf
+
+
+def destabilizing_grid_frequency(
+    twoport: AxisTwoPort,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    omega: ArrayLike | None = None,
+    *,
+    axis: int | str,
+    extend: bool = True,
+    level: float = 1.0,
+) -> tuple[NDArray, NDArray]:
+    """Nominal stability, and a frequency that proves the margin below ``level``.
+
+    The cheap half of :func:`robust_stability_margin` for a two-port that is not
+    complementary stable: the nominal loop is decided as there (its closed-loop poles), and
+    for a nominally stable one the frequencies of the same analysis grid (``omega``,
+    extended as there) are tested for a destabilizing pair of the boxes scaled by ``level``
+    (:func:`~compliant.robust.search.grid_witness`, the exact zero test). A frequency found
+    proves margin ≤ ``level``: with ``level`` < 1 the verdict is not complementary stable,
+    the verdict :func:`robust_stability_margin` gives too (its search covers that grid). No
+    frequency found decides nothing.
+
+    Parameters
+    ----------
+    twoport : TwoPort (or any AxisTwoPort)
+        A model (with ``axis``), any regulator batch.
+    operator, environment : UncertainImpedance
+    omega : array_like, optional
+        As for :func:`robust_stability_margin`.
+    axis : int or str
+        Cartesian axis.
+    extend : bool
+        As for :func:`robust_stability_margin`.
+    level : float
+        The scale of the boxes tested, in (0, 1].
+
+    Returns
+    -------
+    nominal_stable : ndarray of bool, shape (*batch,)
+    frequency : ndarray, shape (*batch,)
+        rad/s where the scaled boxes hold a destabilizing pair; NaN where none was found or
+        the nominal loop is unstable.
+    """
+    if not (isinstance(level, float | int) and 0 < level <= 1):
+        raise ParameterError(f"level must lie in (0, 1], got {level!r}")
+    operator = _check_impedance("operator", operator, axis)
+    environment = _check_impedance("environment", environment, axis)
+    an = _analysis(twoport, omega, extend, axis, None, operator, environment)
+    stable = np.broadcast_to(an.stable, an.batch).ravel()
+    frequency = np.full(stable.size, np.nan)
+    idx = np.flatnonzero(stable)
+    if idx.size:
+        Y = an.prob.Y.reshape(-1, an.omega.size, 2, 2)
+        frequency[idx] = grid_witness(Y[idx], an.omega, operator, environment, float(level))
+    return stable.reshape(an.batch), frequency.reshape(an.batch)
 
 
 def robust_stability_margin(

@@ -17,6 +17,7 @@ from compliant.uncertainty import (
 
 __all__ = [
     "certified_brackets",
+    "grid_witness",
     "kappa_brackets",
     "kappa_search",
     "rectangle_sides",
@@ -200,6 +201,53 @@ def kappa_search(
         lo[:, cols], hi[:, cols] = lo_c.reshape(n_pt, -1), hi_c.reshape(n_pt, -1)
         best = np.min(np.where(np.isnan(hi[:, cols]), np.inf, hi[:, cols]), axis=1)
     return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
+
+
+def grid_witness(
+    Y: NDArray,
+    omega: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    level: float,
+) -> NDArray:
+    """The first frequency of ``omega`` (every :data:`SCOUT_STEP`-th first) where the boxes
+    scaled by ``level`` hold a destabilizing pair, by the exact zero test; NaN where none.
+
+    A zero at ω of the loop with both boxes scaled by κ = ``level`` proves κ(ω) ≤ ``level``,
+    so the margin is at most ``level`` (seed 000, eq. 2.11). Each two-port is tested on its
+    own: the answer does not depend on the others of the batch.
+
+    Parameters
+    ----------
+    Y : ndarray, shape (P, n_omega, 2, 2)
+        Per-axis two-ports on ``omega``.
+    omega : ndarray, shape (n_omega,)
+        Frequencies (rad/s).
+    operator, environment : UncertainImpedance
+    level : float
+        The scale κ of the boxes tested, > 0.
+
+    Returns
+    -------
+    ndarray, shape (P,)
+        rad/s, NaN where no frequency of ``omega`` holds a destabilizing pair at ``level``.
+    """
+    n_pt, n_w = Y.shape[:2]
+    found = np.full(n_pt, np.nan)
+    scout = np.arange(0, n_w, SCOUT_STEP)
+    todo = np.arange(n_pt)
+    for cols in (scout, np.setdiff1d(np.arange(n_w), scout)):
+        if not (todo.size and cols.size):
+            continue
+        pt, col = np.repeat(todo, cols.size), np.tile(cols, todo.size)
+        w = omega[col]
+        zero = zero_exists(
+            Y[pt, col], operator.rectangle(w), environment.rectangle(w), np.full(w.size, level)
+        ).reshape(todo.size, cols.size)
+        hit = zero.any(axis=1)
+        found[todo[hit]] = omega[cols[np.argmax(zero[hit], axis=1)]]
+        todo = todo[~hit]
+    return found
 
 
 def refine_critical(

@@ -16,13 +16,26 @@ from numpy.typing import NDArray
 from compliant._threads import single_threaded
 from compliant.errors import GridLimitedWarning, UnstableNominalLoopError
 from compliant.robots import ElasticJointRobot
-from compliant.robust import robust_stability_margin
+from compliant.robust import destabilizing_grid_frequency, robust_stability_margin
 from compliant.robust.result import CappedBy
 from compliant.study.spec import RobotSpec, StudySpec
 from compliant.study.units import Unit
 from compliant.twoport import TwoPort, performance_costs
 
-__all__ = ["CAPPED_BY", "COST_FIELDS", "MARGIN_FIELDS", "RESULT_FIELDS", "evaluate_unit"]
+__all__ = [
+    "CAPPED_BY",
+    "COST_FIELDS",
+    "MARGIN_FIELDS",
+    "RESULT_FIELDS",
+    "WITNESS_LEVEL",
+    "evaluate_unit",
+]
+
+#: The scale of the boxes a margin unit first tests for a destabilizing pair on the analysis
+#: grid (:func:`~compliant.robust.margin.destabilizing_grid_frequency`): below 1 by twice the
+#: margin's relative bracket width (``tol`` = 1e-6), so a set decided by a pair found there is
+#: not complementary stable by the same rule as with its margin (an upper bound < 1).
+WITNESS_LEVEL = 1.0 - 2e-6
 
 #: What bounds a margin (``capped_by`` of :class:`~compliant.robust.RobustStabilityMargin`),
 #: by its code in the results.
@@ -62,7 +75,12 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     A ``"full"`` unit returns all of :data:`RESULT_FIELDS`, a ``"margin"`` unit
     :data:`MARGIN_FIELDS` and a ``"costs"`` unit :data:`COST_FIELDS`. A set's margin does not
     depend on the other sets of its unit (the searches bracket each set on its own), so a set
-    evaluated in a margin unit has the same bits as in a full one.
+    evaluated in a margin unit has the same bits as in a full one. A margin unit (asked for by
+    a pruned evaluation) first decides nominal stability and tests the analysis grid for a
+    destabilizing pair of the boxes scaled by :data:`WITNESS_LEVEL`; a set with such a pair is
+    not complementary stable — its ``margin`` and ``margin_lower`` are NaN, ``margin_upper``
+    is :data:`WITNESS_LEVEL` and ``critical_frequency`` the pair's frequency — and only the
+    others get the certified search.
 
     The operator regulator G_o has the unit's parameters (β_o = 1 in its gain) and the
     environment regulator is G_e = G_o/β with β = ``spec.amplification`` (§2.5.2). The margin
@@ -99,19 +117,27 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
         return _evaluate(spec, q, unit)
 
 
-def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
-    """:func:`evaluate_unit` with the thread count already fixed."""
-    structure = spec.structure(unit.structure)
-    twoport = TwoPort.from_robot(
+def _twoport(spec: StudySpec, q: NDArray, unit: Unit, rows: NDArray | None = None) -> TwoPort:
+    """The two-port of a unit's sets (those of ``rows`` only, if given)."""
+    params = unit.parameters if rows is None else {k: v[rows] for k, v in unit.parameters.items()}
+    return TwoPort.from_robot(
         robot_at(spec.robot, q),
         q,
-        regulator_o=structure.regulator(unit.parameters),
+        regulator_o=spec.structure(unit.structure).regulator(params),
         amplification=spec.amplification,
     )
+
+
+def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
+    """:func:`evaluate_unit` with the thread count already fixed."""
     out: dict[str, NDArray] = {}
-    if unit.kind in ("full", "margin"):
-        out.update(_margins(spec, twoport, unit))
+    if unit.kind == "full":
+        twoport = _twoport(spec, q, unit)
+        out.update(_margins(spec, twoport, unit.size, unit.axis))
+    elif unit.kind == "margin":
+        out.update(_decided_margins(spec, q, unit))
     if unit.kind in ("full", "costs"):
+        twoport = twoport if unit.kind == "full" else _twoport(spec, q, unit)
         out.update(
             performance_costs(
                 twoport,
@@ -126,9 +152,46 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     return out
 
 
-def _margins(spec: StudySpec, twoport: TwoPort, unit: Unit) -> dict[str, NDArray]:
-    """The :data:`MARGIN_FIELDS` of a unit's sets."""
+def _decided_margins(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
+    """The :data:`MARGIN_FIELDS` of a margin unit: nominal stability and the grid's
+    destabilizing pairs first, the certified margin for the sets they leave open."""
+    stable, witness = destabilizing_grid_frequency(
+        _twoport(spec, q, unit),
+        spec.operator,
+        spec.environment,
+        spec.margin_omega,
+        axis=unit.axis,
+        extend=spec.margin.extend,
+        level=WITNESS_LEVEL,
+    )
     n = unit.size
+    out = _unstable(n)
+    decided = stable & ~np.isnan(witness)
+    out["nominal_stable"] = stable.copy()
+    out["margin_upper"][decided] = WITNESS_LEVEL
+    out["critical_frequency"][decided] = witness[decided]
+    out["capped_by"][stable] = CAPPED_BY.index(str(CappedBy.CROSSING))
+    rows = np.flatnonzero(stable & np.isnan(witness))
+    if rows.size:
+        found = _margins(spec, _twoport(spec, q, unit, rows), rows.size, unit.axis)
+        for name, values in found.items():
+            out[name][rows] = values
+    return out
+
+
+def _unstable(n: int) -> dict[str, NDArray]:
+    """The :data:`MARGIN_FIELDS` of nominally unstable sets: no margin."""
+    out: dict[str, NDArray] = {"evaluated": np.ones(n, dtype=bool)}
+    for name in ("nominal_stable", "certified", "band_closed"):
+        out[name] = np.zeros(n, dtype=bool)
+    for name in ("margin", "margin_lower", "margin_upper", "critical_frequency"):
+        out[name] = np.full(n, np.nan)
+    out["capped_by"] = np.full(n, CAPPED_BY.index("unstable nominal"), dtype=np.int8)
+    return out
+
+
+def _margins(spec: StudySpec, twoport: TwoPort, n: int, axis: str) -> dict[str, NDArray]:
+    """The :data:`MARGIN_FIELDS` of the ``n`` sets of a two-port, by the certified search."""
     out: dict[str, NDArray] = {"evaluated": np.ones(n, dtype=bool)}
     with warnings.catch_warnings():
         # A grid-limited search is the study's stated choice; the results say so.
@@ -139,33 +202,26 @@ def _margins(spec: StudySpec, twoport: TwoPort, unit: Unit) -> dict[str, NDArray
                 spec.operator,
                 spec.environment,
                 omega=spec.margin_omega,
-                axis=unit.axis,
+                axis=axis,
                 search=spec.margin.search,
                 extend=spec.margin.extend,
             )
         except UnstableNominalLoopError:
             m = None
     if m is None:  # every set of the chunk is nominally unstable
-        out["nominal_stable"] = np.zeros(n, dtype=bool)
-        out["certified"] = np.zeros(n, dtype=bool)
-        out["band_closed"] = np.zeros(n, dtype=bool)
-        for name in ("margin", "margin_lower", "margin_upper"):
-            out[name] = np.full(n, np.nan)
-        out["critical_frequency"] = np.full(n, np.nan)
-        out["capped_by"] = np.full(n, CAPPED_BY.index("unstable nominal"), dtype=np.int8)
-    else:
-        out["nominal_stable"] = np.asarray(m.nominal_stable, dtype=bool).reshape(n)
-        out["certified"] = np.asarray(m.certified, dtype=bool).reshape(n)
-        out["band_closed"] = np.broadcast_to(np.asarray(m.band_closed, dtype=bool), n).copy()
-        # A nominally unstable loop has no margin: NaN, never a value that reads like one.
-        stable = out["nominal_stable"]
-        for name, value in (
-            ("margin", m.margin),
-            ("margin_lower", m.lower),
-            ("margin_upper", m.upper),
-        ):
-            out[name] = np.where(stable, np.asarray(value, dtype=float).reshape(n), np.nan)
-        out["critical_frequency"] = np.asarray(m.critical_frequency, dtype=float).reshape(n)
-        capped = np.asarray(m.capped_by).reshape(n)
-        out["capped_by"] = np.array([CAPPED_BY.index(str(c)) for c in capped], dtype=np.int8)
+        return _unstable(n)
+    out["nominal_stable"] = np.asarray(m.nominal_stable, dtype=bool).reshape(n)
+    out["certified"] = np.asarray(m.certified, dtype=bool).reshape(n)
+    out["band_closed"] = np.broadcast_to(np.asarray(m.band_closed, dtype=bool), n).copy()
+    # A nominally unstable loop has no margin: NaN, never a value that reads like one.
+    stable = out["nominal_stable"]
+    for name, value in (
+        ("margin", m.margin),
+        ("margin_lower", m.lower),
+        ("margin_upper", m.upper),
+    ):
+        out[name] = np.where(stable, np.asarray(value, dtype=float).reshape(n), np.nan)
+    out["critical_frequency"] = np.asarray(m.critical_frequency, dtype=float).reshape(n)
+    capped = np.asarray(m.capped_by).reshape(n)
+    out["capped_by"] = np.array([CAPPED_BY.index(str(c)) for c in capped], dtype=np.int8)
     return out

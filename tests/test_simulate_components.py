@@ -14,6 +14,7 @@ from compliant.simulate import (
     Operator,
     Profile,
     contact_force,
+    envelope_fit,
     envelope_growth_rate,
     limit_cycle,
     residual_amplitude,
@@ -112,6 +113,11 @@ def test_metrics_on_known_signals():
     assert envelope_growth_rate(t, decaying, (1.0, 3.0)) == pytest.approx(-2.0, rel=0.1)
     growing = np.exp(0.7 * t) * np.sin(2 * np.pi * 2.0 * t)
     assert envelope_growth_rate(t, growing, (2.0, 8.0)) == pytest.approx(0.7, rel=0.05)
+    fit = envelope_fit(t, growing, (2.0, 8.0))
+    assert fit.r_squared > 0.9 and fit.peaks > 20
+    # beating of 2 and 2.2 Hz: the peaks swing with the 5 s beat, no exponential fits them
+    beating = np.sin(2 * np.pi * 2.0 * t) + 0.9 * np.sin(2 * np.pi * 2.2 * t)
+    assert envelope_fit(t, beating, (0.5, 6.0)).r_squared < 0.5
     cycle = limit_cycle(t, 3.0 + 0.25 * np.sin(2 * np.pi * t / 0.8), (2.0, 8.4))
     assert cycle.period == pytest.approx(0.8, rel=1e-3)
     assert cycle.amplitude == pytest.approx(0.25, rel=1e-3)

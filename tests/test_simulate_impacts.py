@@ -1,17 +1,21 @@
 """Seed 000, §2.6.2: the nine impact tests of Fig. 2.15 and the pull-off of Fig. 2.16."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from compliant.simulate import (
     GAINS,
     SURFACES,
+    PhaseMetrics,
     classify,
     impact_study,
     impact_table,
     impact_test,
     pull_off,
 )
+from compliant.simulate.impacts import FIT_QUALITY, GROWTH
 
 
 @pytest.fixture(scope="module")
@@ -20,16 +24,47 @@ def study():
 
 
 def test_the_high_gain_is_unstable_on_every_surface(study):
-    """β_o/c_v = 0.033 (robust margin < 1): divergent on all three surfaces."""
+    """β_o/c_v = 0.033 (robust margin < 1): no surface settles; where the envelope grows faster
+    than GROWTH with a good fit the run is divergent, where it does not (the spring: a large
+    oscillation growing at well under 0.5/s) it is a sustained oscillation."""
     assert float(study.margins[0.033].margin) < 1.0
-    for s in SURFACES:
-        assert study.outcomes[(0.033, s)].classification == "divergent"
     spring = study.outcomes[(0.033, "spring")]
-    assert spring.contact_class == "divergent"  # the operator force diverges while pressing
-    assert spring.contact_phase.residual_operator > spring.contact_phase.mean_operator
+    press = spring.contact_phase
+    assert spring.classification == "sustained oscillation"
+    assert press.residual_operator > press.mean_operator  # larger than the force it rides on
+    assert 0.0 < press.growth_operator < GROWTH and 0.0 < press.growth_environment < GROWTH
+    assert "F_o: r = 375 N > 4.75 N, σ = +0.14/s" in spring.evidence
     for s in ("rubber", "aluminium"):  # pressing settles; free motion with the hand does not
         o = study.outcomes[(0.033, s)]
         assert (o.contact_class, o.release_class) == ("settled", "divergent")
+        free = o.release_phase
+        assert free.growth_operator > GROWTH and free.fit_operator >= FIT_QUALITY
+        assert o.evidence.startswith("after release: F_o: r = ")
+
+
+def test_the_label_follows_the_measured_growth_and_its_fit():
+    """The rule on stated quantities: growth counts only above GROWTH with R² ≥ FIT_QUALITY
+    and a residual above the bound; the size of the residual alone never makes divergence."""
+    base = PhaseMetrics(
+        window=(0.9, 2.05),
+        residual_environment=0.1,
+        residual_operator=300.0,  # 15 times the 20 N scale
+        growth_environment=float("nan"),
+        growth_operator=0.3,
+        fit_environment=float("nan"),
+        fit_operator=0.99,
+        mean_environment=100.0,
+        mean_operator=20.0,
+        contact_losses=0,
+    )
+    assert base.label(20.0, pressing=False) == "sustained oscillation"
+    grows = replace(base, growth_operator=0.6)
+    assert grows.label(20.0, pressing=False) == "divergent"
+    assert replace(grows, fit_operator=0.7).label(20.0, pressing=False) == "sustained oscillation"
+    small = replace(grows, residual_operator=0.9)  # below 5 % of 20 N
+    assert small.label(20.0, pressing=False) == "settled"
+    assert replace(small, contact_losses=1).label(20.0, pressing=True) == "sustained oscillation"
+    assert "F_o: r = 300 N > 1 N, σ = +0.60/s (R² 0.99)" in grows.evidence(20.0, pressing=False)
 
 
 def test_the_optimal_and_low_gains_settle_with_amplification_five(study):

@@ -364,7 +364,7 @@ def _simulate(args: argparse.Namespace) -> None:
         print(write_simulation_report(args.out / "simulation", progress=sys.stderr))
         return
     from compliant.simulate import classify, impact_test
-    from compliant.simulate.impacts import SURFACES
+    from compliant.simulate.impacts import RULE, SURFACES
 
     if args.surface not in SURFACES:
         raise ParameterError(
@@ -383,7 +383,8 @@ def _simulate(args: argparse.Namespace) -> None:
     print(
         f"β_o/c_v = {args.gain:g} on {args.surface}: {outcome.classification} "
         f"(pressing: {outcome.contact_class}, after release: {outcome.release_class}; "
-        f"settling time {outcome.settling_time:.3g} s, F_e/F_o = {outcome.mean_ratio:.3g})"
+        f"settling time {outcome.settling_time:.3g} s, F_e/F_o = {outcome.mean_ratio:.3g})\n"
+        f"  measured, {outcome.evidence}\n  rule: {RULE}"
     )
 
 

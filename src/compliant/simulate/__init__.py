@@ -55,7 +55,9 @@ from compliant.simulate.integrator import (
     integrate,
 )
 from compliant.simulate.metrics import (
+    EnvelopeFit,
     LimitCycle,
+    envelope_fit,
     envelope_growth_rate,
     limit_cycle,
     residual_amplitude,
@@ -101,6 +103,7 @@ __all__ = [
     "DelayLine",
     "DiscreteSystem",
     "ElasticJointDynamics",
+    "EnvelopeFit",
     "EventRecord",
     "Friction",
     "HuntCrossley",
@@ -136,6 +139,7 @@ __all__ = [
     "design_table_impedance",
     "design_vehicle_impedance",
     "design_vehicle_positioning",
+    "envelope_fit",
     "envelope_growth_rate",
     "firm_operator",
     "impact_study",

@@ -26,10 +26,12 @@ envelope growth rate σ of the contact force and of the operator force are compa
 scale (the mean contact force when pressing, the plateau's operator force when free):
 
 * **divergent** — a safety stop (a force above 2 kN, the tool 0.3 m from its start, a joint
-  out of its limits), or r above the scale itself (an oscillation larger than the force it
-  rides on: bounded only by torque saturation or contact loss), or σ > 0.5/s with r above
-  5 % of the scale;
-* **sustained oscillation** — otherwise, r above 5 % of the scale, or a contact loss;
+  out of its limits), or r above the bound 5 % of the scale with an envelope growing faster
+  than σ = 0.5/s, the exponential fit of the envelope peaks having R² ≥ 0.8 (measured growth:
+  the envelope at least doubles within 1.4 s);
+* **sustained oscillation** — otherwise, r above the bound (an oscillation that does not
+  measurably grow, however large: bounded by torque saturation or contact loss), or a
+  contact loss while pressing;
 * **settled** — otherwise.
 
 A run takes the worse class of its two phases. The settling time is the time after the first
@@ -57,14 +59,17 @@ from compliant.simulate.bilateral import (
 from compliant.simulate.contacts import ContactLaw, KelvinVoigt
 from compliant.simulate.elastic_joint import JointOptions
 from compliant.simulate.friction import Friction
-from compliant.simulate.metrics import envelope_growth_rate, residual_amplitude, settling_time
+from compliant.simulate.metrics import envelope_fit, residual_amplitude, settling_time
 from compliant.simulate.operator import Operator
 from compliant.simulate.signals import Profile
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
+    "FIT_QUALITY",
     "GAINS",
+    "GROWTH",
+    "RULE",
     "SEED_STATEMENTS",
     "SURFACES",
     "ImpactOutcome",
@@ -114,6 +119,14 @@ GAP = 0.010
 TOLERANCE = 0.05
 #: Envelope growth rate above which a residual oscillation is called divergent (1/s).
 GROWTH = 0.5
+#: Fit quality (R² of the log-envelope line) from which a growth rate counts as measured.
+FIT_QUALITY = 0.8
+#: The classification rule with its thresholds, as the reports print it.
+RULE = (
+    f"bound = {100 * TOLERANCE:g} % of the force scale; divergent: a residual r above the bound "
+    f"whose envelope grows at σ > {GROWTH:g}/s with fit R² ≥ {FIT_QUALITY:g}, or a safety stop; "
+    "sustained oscillation: r above the bound otherwise, or a contact loss while pressing"
+)
 
 Classification = Literal["settled", "sustained oscillation", "divergent", "undetermined"]
 
@@ -150,7 +163,9 @@ class PhaseMetrics:
         Half peak-to-peak of F_o,z (N).
     growth_environment, growth_operator : float
         Envelope growth rates of the contact force and of F_o,z (1/s), NaN without
-        oscillation peaks.
+        oscillation peaks (:func:`~compliant.simulate.metrics.envelope_fit`).
+    fit_environment, fit_operator : float
+        R² of those envelope fits (NaN without oscillation peaks).
     mean_environment, mean_operator : float
         Window means of the contact force and of −F_o,z (N).
     contact_losses : int
@@ -162,6 +177,8 @@ class PhaseMetrics:
     residual_operator: float
     growth_environment: float
     growth_operator: float
+    fit_environment: float
+    fit_operator: float
     mean_environment: float
     mean_operator: float
     contact_losses: int
@@ -180,12 +197,15 @@ class PhaseMetrics:
         t = d.time.values
         contact, operator = d.contact_force.values, -d.operator_force.values[:, 2]
         inside = (t >= window[0]) & (t <= window[1])
+        fit_e, fit_o = envelope_fit(t, contact, window), envelope_fit(t, operator, window)
         return cls(
             window=window,
             residual_environment=residual_amplitude(t, contact, window),
             residual_operator=residual_amplitude(t, operator, window),
-            growth_environment=envelope_growth_rate(t, contact, window),
-            growth_operator=envelope_growth_rate(t, operator, window),
+            growth_environment=fit_e.rate,
+            growth_operator=fit_o.rate,
+            fit_environment=fit_e.r_squared,
+            fit_operator=fit_o.r_squared,
             mean_environment=float(contact[inside].mean()),
             mean_operator=float(operator[inside].mean()),
             contact_losses=sum(
@@ -193,14 +213,22 @@ class PhaseMetrics:
             ),
         )
 
+    def _signals(self, pressing: bool) -> tuple[tuple[str, float, float, float], ...]:
+        """(name, residual, growth rate, fit R²) of the forces that count in this window."""
+        signals = (("F_o", self.residual_operator, self.growth_operator, self.fit_operator),)
+        if pressing:
+            signals += (
+                ("F_e", self.residual_environment, self.growth_environment, self.fit_environment),
+            )
+        return signals
+
     def label(self, scale: float, pressing: bool) -> Classification:
         """Class of this window, oscillations measured against ``scale`` (N).
 
-        Divergent: an envelope growing faster than :data:`GROWTH` with a residual above
-        :data:`TOLERANCE` × scale, or a residual above the scale itself (an oscillation
-        larger than the force it rides on, bounded only by torque saturation or contact
-        loss). Sustained oscillation: a residual above :data:`TOLERANCE` × scale, or (when
-        ``pressing``) a contact loss. Settled otherwise. When not ``pressing`` only the
+        Divergent: a residual above the bound :data:`TOLERANCE` × scale whose envelope grows
+        faster than :data:`GROWTH` with a fit of R² ≥ :data:`FIT_QUALITY` (measured
+        exponential growth). Sustained oscillation: otherwise a residual above the bound, or
+        (when ``pressing``) a contact loss. Settled otherwise. When not ``pressing`` only the
         operator force counts (the surface may still be unloading).
 
         Parameters
@@ -210,16 +238,38 @@ class PhaseMetrics:
         pressing : bool
             Whether the tool should stay on the surface in this window.
         """
-        pairs = ((self.growth_operator, self.residual_operator),)
-        if pressing:
-            pairs += ((self.growth_environment, self.residual_environment),)
-        if any(r > scale for _, r in pairs) or any(
-            np.isfinite(g) and g > GROWTH and r > TOLERANCE * scale for g, r in pairs
-        ):
+        bound = TOLERANCE * scale
+        signals = self._signals(pressing)
+        if any(_grows(g, q) and r > bound for _, r, g, q in signals):
             return "divergent"
-        if any(r > TOLERANCE * scale for _, r in pairs) or (pressing and self.contact_losses):
+        if any(r > bound for _, r, _, _ in signals) or (pressing and self.contact_losses):
             return "sustained oscillation"
         return "settled"
+
+    def evidence(self, scale: float, pressing: bool) -> str:
+        """The measured quantities :meth:`label` decides on, as one line of text.
+
+        Parameters
+        ----------
+        scale : float
+            Force the residuals are compared with (N), > 0.
+        pressing : bool
+            Whether the tool should stay on the surface in this window.
+        """
+        bound = TOLERANCE * scale
+        parts = [
+            f"{name}: r = {r:.3g} N {'>' if r > bound else '≤'} {bound:.3g} N, "
+            + ("σ –" if not np.isfinite(g) else f"σ = {g:+.2f}/s (R² {q:.2f})")
+            for name, r, g, q in self._signals(pressing)
+        ]
+        if pressing and self.contact_losses:
+            parts.append(f"{self.contact_losses} contact losses")
+        return "; ".join(parts)
+
+
+def _grows(rate: float, fit: float) -> bool:
+    """Whether an envelope fit measures growth: σ > :data:`GROWTH`, R² ≥ :data:`FIT_QUALITY`."""
+    return bool(np.isfinite(rate) and rate > GROWTH and np.isfinite(fit) and fit >= FIT_QUALITY)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -244,6 +294,11 @@ class ImpactOutcome:
         against the plateau's mean operator force); None if the run stopped before.
     contact_class, release_class : str
         The class of each phase ("not reached" after a safety stop).
+    evidence : str
+        The measured quantities the class rests on: for the phase that decides it (the
+        worse one, the pressing phase on a tie), each counted force's residual r against
+        its bound, its envelope growth rate σ and the fit's R² (:meth:`PhaseMetrics.evidence`);
+        the safety stop, or the run's end, when no phase was reached.
     settling_time : float
         After the first contact (s), from which the contact force stays within
         :data:`TOLERANCE` of 5 |F_o,z| until the plateau ends; NaN unless the contact phase
@@ -265,6 +320,7 @@ class ImpactOutcome:
     release_phase: PhaseMetrics | None
     contact_class: str
     release_class: str
+    evidence: str
     settling_time: float
     mean_ratio: float
     peak_force: float
@@ -302,11 +358,22 @@ def classify(run: BilateralRun, gain: float, surface: str) -> ImpactOutcome:
         press_class = free_class = "not reached"
         # A safety stop is divergence; a run that merely ended early has no verdict.
         label: Classification = "divergent" if run.stop_reason else "undetermined"
+        evidence = (
+            f"safety stop at {t[-1]:.3f} s: {run.stop_reason}"
+            if run.stop_reason
+            else f"the run ends at {t[-1]:.3g} s, before {RELEASE_WINDOW[1]:g} s"
+        )
         ratio = settle = float("nan")
     else:
-        press_class = press.label(max(press.mean_environment, 1e-9), pressing=True)
-        free_class = free.label(max(press.mean_operator, 1e-9), pressing=False)
+        press_scale, free_scale = max(press.mean_environment, 1e-9), max(press.mean_operator, 1e-9)
+        press_class = press.label(press_scale, pressing=True)
+        free_class = free.label(free_scale, pressing=False)
         label = max(press_class, free_class, key=_RANK.__getitem__)  # type: ignore[assignment]
+        evidence = (
+            f"pressing: {press.evidence(press_scale, pressing=True)}"
+            if _RANK[press_class] >= _RANK[free_class]
+            else f"after release: {free.evidence(free_scale, pressing=False)}"
+        )
         ratio = press.mean_environment / press.mean_operator
         settle = float("nan")
         if press_class == "settled" and np.isfinite(t_c):
@@ -330,6 +397,7 @@ def classify(run: BilateralRun, gain: float, surface: str) -> ImpactOutcome:
         release_phase=free,
         contact_class=press_class,
         release_class=free_class,
+        evidence=evidence,
         settling_time=settle,
         mean_ratio=ratio,
         peak_force=float(contact.max()),

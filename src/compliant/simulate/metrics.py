@@ -15,7 +15,9 @@ from numpy.typing import ArrayLike, NDArray
 from compliant.errors import ParameterError, ShapeError
 
 __all__ = [
+    "EnvelopeFit",
     "LimitCycle",
+    "envelope_fit",
     "envelope_growth_rate",
     "limit_cycle",
     "residual_amplitude",
@@ -98,11 +100,66 @@ def _peaks(y: NDArray) -> NDArray:
     return np.flatnonzero(rising & falling)
 
 
+@dataclass(frozen=True, kw_only=True)
+class EnvelopeFit:
+    """An exponential fitted to the oscillation envelope of a signal.
+
+    Attributes
+    ----------
+    rate : float
+        Growth rate σ of log|y − ȳ| at its local maxima (1/s); > 0 grows, < 0 decays; NaN
+        with fewer than three peaks.
+    r_squared : float
+        Coefficient of determination of that least-squares line (1 − SS_res/SS_tot of the
+        log-peaks; 1 for peaks on the line, near 0 when they scatter about it); NaN with
+        fewer than three peaks.
+    peaks : int
+        Number of envelope peaks fitted.
+    """
+
+    rate: float
+    r_squared: float
+    peaks: int
+
+
+def envelope_fit(t: ArrayLike, y: ArrayLike, window: tuple[float, float]) -> EnvelopeFit:
+    """Exponential fit of the oscillation envelope of y in ``window``, with its quality.
+
+    The local maxima of |y − ȳ| (ȳ the window mean) are fitted by least squares with
+    log|y − ȳ| = log a + σ t; the fit quality is the R² of that line. A σ means exponential
+    growth (or decay) only when R² is high: the peaks of a saturated or beating oscillation
+    scatter about any line.
+
+    Parameters
+    ----------
+    t, y : array_like, shape (n,)
+        Times (s) and values.
+    window : tuple of float
+        (start, end) (s).
+
+    Returns
+    -------
+    EnvelopeFit
+    """
+    tt, yy = _series(t, y)
+    inside = _window(tt, window)
+    tw, dev = tt[inside], np.abs(yy[inside] - yy[inside].mean())
+    peaks = _peaks(dev)
+    peaks = peaks[dev[peaks] > 0]
+    if peaks.size < 3:
+        return EnvelopeFit(rate=float("nan"), r_squared=float("nan"), peaks=int(peaks.size))
+    x, logs = tw[peaks], np.log(dev[peaks])
+    slope, intercept = np.polyfit(x, logs, 1)
+    residual = float(np.sum((logs - (slope * x + intercept)) ** 2))
+    total = float(np.sum((logs - logs.mean()) ** 2))
+    r_squared = 1.0 - residual / total if total > 0 else 1.0
+    return EnvelopeFit(rate=float(slope), r_squared=float(r_squared), peaks=int(peaks.size))
+
+
 def envelope_growth_rate(t: ArrayLike, y: ArrayLike, window: tuple[float, float]) -> float:
     """Exponential growth rate σ of the oscillation envelope of y in ``window`` (1/s).
 
-    The local maxima of |y − ȳ| (ȳ the window mean) are fitted by least squares with
-    log|y − ȳ| = log a + σ t. σ > 0 grows, σ < 0 decays, σ ≈ 0 is a sustained oscillation.
+    The rate of :func:`envelope_fit` (without its fit quality).
 
     Parameters
     ----------
@@ -116,15 +173,7 @@ def envelope_growth_rate(t: ArrayLike, y: ArrayLike, window: tuple[float, float]
     float
         σ (1/s); NaN with fewer than three envelope peaks or a zero envelope.
     """
-    tt, yy = _series(t, y)
-    inside = _window(tt, window)
-    tw, dev = tt[inside], np.abs(yy[inside] - yy[inside].mean())
-    peaks = _peaks(dev)
-    peaks = peaks[dev[peaks] > 0]
-    if peaks.size < 3:
-        return float("nan")
-    slope = np.polyfit(tw[peaks], np.log(dev[peaks]), 1)[0]
-    return float(slope)
+    return envelope_fit(t, y, window).rate
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -51,15 +51,17 @@ def impact_table(study: ImpactStudy) -> str:
     Returns
     -------
     str
-        Columns: gain, surface, class (pressing / after release), settling time, residual
-        oscillation of the contact and operator forces when pressing, peak contact force,
-        amplification, robust margin of the gain, the seed's statement, best on the surface.
+        Columns: gain, surface, class (pressing / after release), the measured quantities
+        the class rests on (:attr:`~compliant.simulate.impacts.ImpactOutcome.evidence`),
+        settling time, residual oscillation of the contact and operator forces when pressing,
+        peak contact force, amplification, robust margin of the gain, the seed's statement,
+        best on the surface.
     """
     lines = [
-        "| β_o/c_v (m/(N·s)) | surface | class | pressing / after release | settling (s) "
-        "| residual F_e / F_o (N) | peak F_e (N) | F_e/F_o | robust margin | seed (§2.6.2) "
-        "| best |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| β_o/c_v (m/(N·s)) | surface | class | pressing / after release | measured "
+        "| settling (s) | residual F_e / F_o (N) | peak F_e (N) | F_e/F_o | robust margin "
+        "| seed (§2.6.2) | best |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (g, s), o in study.outcomes.items():
         press = o.contact_phase
@@ -71,7 +73,8 @@ def impact_table(study: ImpactStudy) -> str:
         ratio = "–" if not np.isfinite(o.mean_ratio) else f"{o.mean_ratio:.3f}"
         lines.append(
             f"| {g:g} | {s} | {o.classification} | {o.contact_class} / {o.release_class} "
-            f"| {_seconds(o.settling_time)} | {residual} | {o.peak_force:.0f} | {ratio} "
+            f"| {o.evidence} | {_seconds(o.settling_time)} | {residual} "
+            f"| {o.peak_force:.0f} | {ratio} "
             f"| {_margin_text(study, g)} | {SEED_STATEMENTS.get((g, s), '')} "
             f"| {'yes' if study.best.get(s) == g else ''} |"
         )

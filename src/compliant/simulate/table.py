@@ -22,7 +22,7 @@ the sensor's compliance k in series makes it K k/(K + k) (x_cmd − x_w).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import xarray as xr
@@ -36,16 +36,20 @@ from compliant.simulate.contacts import ContactLaw, KelvinVoigt, contact_force
 from compliant.simulate.discrete import zero_order_hold
 from compliant.simulate.friction import Friction
 from compliant.simulate.integrator import EventRecord, IntegratorSettings, integrate
+from compliant.simulate.metrics import envelope_fit
 from compliant.simulate.results import time_series
 from compliant.simulate.signals import Profile
 from compliant.simulate.units import INCH, POUND_FORCE, POUND_MASS
 
 __all__ = [
     "OneAxisTable",
+    "SimulatedStabilityLimit",
     "TableRun",
     "WallScenario",
+    "contact_stability_bands",
     "design_table_impedance",
     "simulate_table",
+    "simulated_stability_limit",
     "table_contact_radius",
     "wall_scenario",
 ]
@@ -200,13 +204,23 @@ def design_table_impedance(
 
 
 def table_contact_radius(
-    table: OneAxisTable, design: ImpedanceDesign, sample_time: float, stiffness: float
+    table: OneAxisTable,
+    design: ImpedanceDesign,
+    sample_time: float,
+    stiffness: float,
+    *,
+    damping: float | None = None,
+    amplifier: bool = True,
 ) -> float:
     """Spectral radius of the sampled loop with the sensor held on a wall of ``stiffness``.
 
-    The contact is linearized (stiffness k, the table's contact damping), the plant
-    discretized with a zero-order hold (the amplifier taken as ideal), the controller applied
-    with the force it measures. Below 1 the contact is stable.
+    The plant that :func:`simulate_table` integrates, linearized while the platform slides
+    against the wall: the contact law as a spring k and damper c, the slide friction as its
+    viscous slope b (its Coulomb level is constant while sliding and drops out), and the
+    current amplifier τ̇ = λ_a (u − τ) (unless ``amplifier`` is False: τ = u, the ideal
+    amplifier of the fast-actuator design, app. C). The plant is discretized with a
+    zero-order hold and closed with the sampled impedance law u = −G (θ, θ̇) + G_d D and the
+    force D = −p (k p θ + c p θ̇) it measures. Below 1 the contact is stable.
 
     Parameters
     ----------
@@ -216,6 +230,10 @@ def table_contact_radius(
         T (s), > 0.
     stiffness : float
         k of the contact (N/m), > 0.
+    damping : float, optional
+        c of the contact (N·s/m), ≥ 0; the table's contact damping by default.
+    amplifier : bool
+        Include the amplifier's lag (the simulated plant) or take it as ideal.
 
     Returns
     -------
@@ -223,13 +241,192 @@ def table_contact_radius(
         max |z| of the closed loop.
     """
     p, M = table.pitch, table.inertia
-    c = float(table.contact.force(0.0, 1.0)[2])
+    c = _contact_damping(table, damping)
     k = _positive("stiffness", stiffness, "N/m")
-    A = np.array([[0.0, 1.0], [-k * p * p / M, -c * p * p / M]])
-    B = np.array([[0.0], [1.0 / M]])
-    Ad, Bd = zero_order_hold(A, B, sample_time)
-    load = np.array([[-k * p, -c * p]])
-    return float(np.abs(np.linalg.eigvals(Ad - Bd @ (design.G - design.Gd @ load))).max())
+    b = float(table.friction.viscous[0])
+    lam = table.amplifier_bandwidth
+    if amplifier:
+        A = np.array(
+            [[0.0, 1.0, 0.0], [-k * p * p / M, -(c + b) * p * p / M, 1.0 / M], [0, 0, -lam]]
+        )
+        B = np.array([[0.0], [0.0], [lam]])
+        G = np.hstack([design.G, [[0.0]]])
+        load = np.array([[-k * p, -c * p, 0.0]])
+    else:
+        A = np.array([[0.0, 1.0], [-k * p * p / M, -(c + b) * p * p / M]])
+        B = np.array([[0.0], [1.0 / M]])
+        G = design.G
+        load = np.array([[-k * p, -c * p]])
+    Ad, Bd = zero_order_hold(A, B, _positive("sample_time", sample_time, "s"))
+    return float(np.abs(np.linalg.eigvals(Ad - Bd @ (G - design.Gd @ load))).max())
+
+
+def _contact_damping(table: OneAxisTable, damping: float | None) -> float:
+    if damping is None:
+        return float(table.contact.force(0.0, 1.0)[2])
+    if isinstance(damping, bool) or not isinstance(damping, int | float | np.floating):
+        raise ParameterError(f"damping must be a number (N·s/m), got {damping!r}")
+    if not (np.isfinite(damping) and damping >= 0):
+        raise ParameterError(f"damping must be non-negative and finite (N·s/m), got {damping!r}")
+    return float(damping)
+
+
+def contact_stability_bands(
+    table: OneAxisTable,
+    design: ImpedanceDesign,
+    sample_time: float,
+    *,
+    damping: float | None = None,
+    amplifier: bool = True,
+    stiffness_range: tuple[float, float] = (1.0, 1e7),
+) -> tuple[tuple[float, float], ...]:
+    """The contact stiffnesses for which :func:`table_contact_radius` is below 1.
+
+    The radius is evaluated on 20 points per decade of ``stiffness_range``; each change of
+    side is then located by bisection in log k to 10⁻⁴ (0.01 % in stiffness).
+
+    Parameters
+    ----------
+    table : OneAxisTable
+    design : ImpedanceDesign
+    sample_time : float
+        T (s), > 0.
+    damping : float, optional
+        c of the contact (N·s/m), ≥ 0; the table's by default.
+    amplifier : bool
+        Include the amplifier's lag.
+    stiffness_range : tuple of float
+        (lowest, highest) k searched (N/m), 0 < lowest < highest.
+
+    Returns
+    -------
+    tuple of (float, float)
+        The stable intervals (k_low, k_high) (N/m), increasing; an interval reaching an end
+        of ``stiffness_range`` is cut there; empty if no stiffness in the range is stable.
+    """
+    lo, hi = (_positive("stiffness_range", float(v), "N/m") for v in stiffness_range)
+    if not lo < hi:
+        raise ParameterError(f"stiffness_range must be increasing (N/m), got {stiffness_range}")
+
+    def stable(log_k: float) -> bool:
+        radius = table_contact_radius(
+            table, design, sample_time, math.exp(log_k), damping=damping, amplifier=amplifier
+        )
+        return radius < 1.0
+
+    grid = np.linspace(math.log(lo), math.log(hi), max(2, round(20 * math.log10(hi / lo)) + 1))
+    inside = [stable(float(v)) for v in grid]
+
+    def edge(a: float, b: float) -> float:
+        side = stable(a)
+        while b - a > 1e-4:
+            mid = 0.5 * (a + b)
+            if stable(mid) == side:
+                a = mid
+            else:
+                b = mid
+        return math.exp(0.5 * (a + b))
+
+    bands, start = [], lo if inside[0] else None
+    for i in range(1, grid.size):
+        if inside[i] != inside[i - 1]:
+            k = edge(float(grid[i - 1]), float(grid[i]))
+            if inside[i]:
+                start = k
+            else:
+                bands.append((float(start), k))
+    if inside[-1]:
+        bands.append((float(start), hi))
+    return tuple(bands)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulatedStabilityLimit:
+    """Loss of stability of the simulated table pressed on the wall, found by bisection.
+
+    Attributes
+    ----------
+    stable, unstable : float
+        The largest contact stiffness whose run decayed and the smallest whose run grew (N/m)
+        at the end of the bisection.
+    runs : tuple of (float, float, float)
+        Every run: (contact stiffness (N/m), envelope growth rate σ of the contact force
+        (1/s), its fit's R²), in the order run.
+    """
+
+    stable: float
+    unstable: float
+    runs: tuple[tuple[float, float, float], ...]
+
+
+def simulated_stability_limit(
+    table: OneAxisTable,
+    design: ImpedanceDesign,
+    bracket: tuple[float, float],
+    *,
+    sample_time: float = 0.01,
+    tolerance: float = 0.005,
+    duration: float = 3.0,
+) -> SimulatedStabilityLimit:
+    """Bisect the contact stiffness at which :func:`simulate_table` loses stability.
+
+    Each run starts on the wall at rest; the command moves 1 in beyond the wall over 0.2 s
+    (a smooth step) and holds. The run is stable if the envelope of the contact force decays
+    over [1 s, ``duration``] (growth rate σ < 0, :func:`~compliant.simulate.metrics.envelope_fit`;
+    no oscillation peaks count as decayed). The slide friction is kept with its viscous part
+    only: its smoothed Coulomb sign acts at rest as a damper of slope F_c/v_ε, which would hold
+    a platform pressed at rest that the sliding plant (:func:`table_contact_radius`) cannot.
+
+    Parameters
+    ----------
+    table : OneAxisTable
+    design : ImpedanceDesign
+    bracket : tuple of float
+        (stable, unstable) contact stiffnesses (N/m) to start from; both are run and checked.
+    sample_time : float
+        Controller period (s), > 0.
+    tolerance : float
+        Relative width of the final bracket, > 0.
+    duration : float
+        Length of each run (s), > 1.
+
+    Returns
+    -------
+    SimulatedStabilityLimit
+
+    Raises
+    ------
+    ParameterError
+        If the bracket's ends are not stable and unstable in the simulation.
+    """
+    lo, hi = (_positive("bracket", float(v), "N/m") for v in bracket)
+    _positive("tolerance", tolerance, "1")
+    if not duration > 1.0:
+        raise ParameterError(f"duration must exceed 1 s, got {duration!r}")
+    c = _contact_damping(table, None)
+    sliding = Friction(coulomb=0.0, viscous=float(table.friction.viscous[0]))
+    command = Profile(times=[0.0, 0.2], values=[table.wall, table.wall + INCH], shape="smooth")
+    runs: list[tuple[float, float, float]] = []
+
+    def decays(k: float) -> bool:
+        pressed = replace(table, contact=KelvinVoigt(stiffness=k, damping=c), friction=sliding)
+        run = simulate_table(pressed, design, command, duration=duration, sample_time=sample_time)
+        fit = envelope_fit(run.data.time.values, run.data.force.values, (1.0, duration))
+        runs.append((k, fit.rate, fit.r_squared))
+        return not fit.rate >= 0.0  # NaN (no peaks) decayed
+
+    if not decays(lo) or decays(hi):
+        raise ParameterError(
+            f"bracket must hold a stable and an unstable stiffness (N/m), got {bracket}: "
+            f"runs {runs}"
+        )
+    while hi / lo - 1.0 > tolerance:
+        mid = math.sqrt(lo * hi)
+        if decays(mid):
+            lo = mid
+        else:
+            hi = mid
+    return SimulatedStabilityLimit(stable=lo, unstable=hi, runs=tuple(runs))
 
 
 class _TablePlant:
@@ -401,8 +598,9 @@ class WallScenario:
     contact_radius : float
         :func:`table_contact_radius` at the table's contact stiffness.
     stability_limit : float
-        Largest contact stiffness (N/m) with a sampled spectral radius below 1 (bisection in
-        log k to 0.1 %).
+        Upper end (N/m) of the band of contact stiffnesses with a sampled spectral radius
+        below 1 (:func:`contact_stability_bands`, the amplifier's lag included) that holds the
+        table's contact stiffness; NaN if that stiffness is unstable.
     """
 
     table: OneAxisTable
@@ -472,13 +670,8 @@ def wall_scenario(
     error = np.abs(force - stiff)[in_contact]
     k = table.contact.stiffness
     serror = np.abs(force - stiff * k / (k + float(design.target.K[0, 0])))[in_contact]
-    lo, hi = math.log(table.contact.stiffness) - 5.0, math.log(table.contact.stiffness) + 5.0
-    while hi - lo > 1e-3:  # 0.1 % in stiffness
-        mid = 0.5 * (lo + hi)
-        if table_contact_radius(table, design, sample_time, math.exp(mid)) < 1.0:
-            lo = mid
-        else:
-            hi = mid
+    bands = contact_stability_bands(table, design, sample_time)
+    limit = next((b for a, b in bands if a <= k <= b), float("nan"))
     return WallScenario(
         table=table,
         run=run,
@@ -487,5 +680,5 @@ def wall_scenario(
         series_error=float(serror.max() / scale) if serror.size else float("nan"),
         peak_force=float(force.max()),
         contact_radius=table_contact_radius(table, design, sample_time, table.contact.stiffness),
-        stability_limit=float(math.exp(lo)),
+        stability_limit=float(limit),
     )

@@ -8,14 +8,18 @@ import compliant.simulate as simulate
 def test_report_writes_figures_and_table(tmp_path):
     stream = io.StringIO()
     path = simulate.write_simulation_report(
-        tmp_path, gains=(0.017,), surfaces=("rubber",), progress=stream
+        tmp_path, gains=(0.017,), surfaces=("rubber",), ablations=False, progress=stream
     )
     lines = stream.getvalue().splitlines()
-    assert len(lines) == 10 and lines[-1].startswith("simulation: 5/5 one-axis table")
+    assert len(lines) == 12 and lines[-1].startswith("simulation: 6/6 one-axis table")
     assert "done in" in lines[1] and "elapsed" in lines[-1]
     text = path.read_text(encoding="utf-8")
     assert "| 0.017 | rubber | settled |" in text
     assert "region 2 | 30.00 | 29.99" in text
+    assert "Ablation" not in text  # the ablations have tests of their own
+    assert "Largest stable contact stiffness of the sampled loop: 111.2 lbf/in" in text
+    assert "the z-plane limit lies\ninside\nthat bracket" in text
+    assert "| 0 | up to 57 |" in text and "| 200 | none |" in text
     for name in (
         "fig_2_15_impacts.png",
         "fig_2_16_pull_off.png",

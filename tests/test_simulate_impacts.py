@@ -10,12 +10,15 @@ from compliant.simulate import (
     SURFACES,
     PhaseMetrics,
     classify,
+    hand_ablation,
     impact_study,
     impact_table,
     impact_test,
     pull_off,
+    pull_off_ablation,
 )
 from compliant.simulate.impacts import FIT_QUALITY, GROWTH
+from compliant.simulate.report import hand_table
 
 
 @pytest.fixture(scope="module")
@@ -98,8 +101,8 @@ def test_halving_the_step_keeps_the_reported_figures(study):
         assert fine.mean_ratio == pytest.approx(coarse.mean_ratio, rel=1e-3)
 
 
-def test_pull_off_with_link_friction():
-    result = pull_off()
+def test_pull_off_with_link_friction(pull):
+    result = pull
     w, wo = result.with_friction.data, result.without_friction.data
     t = w.time.values
     pressed = (t > 0.6) & (t < 0.95)
@@ -129,3 +132,37 @@ def test_an_unknown_surface_is_a_typed_error():
 
     with pytest.raises(ParameterError, match=r"unknown surface 'steel'; expected one of"):
         impact_test(0.017, "steel")
+
+
+def test_another_hand_changes_the_high_gain_outcome(study):
+    """With the box's 2.1 kg hand instead of 3 kg the rubber run at 0.033 no longer diverges
+    after the release: its outcome depends on the hand."""
+    rubber = replace(study, outcomes={k: v for k, v in study.outcomes.items() if k[1] == "rubber"})
+    hands = hand_ablation(rubber, gain=0.033, mass=2.1)
+    heavy, light = hands.outcomes[(3.0, "rubber")], hands.outcomes[(2.1, "rubber")]
+    assert heavy is study.outcomes[(0.033, "rubber")]
+    assert heavy.classification == "divergent" and light.classification != "divergent"
+    assert light.release_phase.residual_operator < 0.2 * heavy.release_phase.residual_operator
+    assert hands.changed() == ("rubber",)
+    assert "depend on the hand" in hands.cause() and "divergent with 3 kg" in hands.cause()
+    row = hand_table(hands).splitlines()[-1]
+    assert row.startswith("| rubber | divergent | after release: F_o: r = 305 N")
+
+
+@pytest.fixture(scope="module")
+def pull():
+    return pull_off()
+
+
+def test_softer_joint_control_does_not_lengthen_the_stiction(pull):
+    """The short lift-off delay is not the stiff joint control's doing: with K_P × 0.1 the
+    delay stays within 50 ms (the seed's is 0.15 s) although the softer joints change the
+    pull (more force kept at the tool)."""
+    ablation = pull_off_ablation(pull, gain_scale=0.1)
+    soft = ablation.softened
+    assert ablation.nominal is pull
+    assert abs(soft.stiction_time) < 0.05
+    assert soft.extra_tool_force > pull.extra_tool_force + 1.0
+    assert not ablation.supported and "is not supported" in ablation.cause()
+    longer = replace(ablation, softened=replace(soft, stiction_time=0.15))
+    assert longer.supported and "is supported" in longer.cause()

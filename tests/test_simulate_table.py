@@ -1,16 +1,25 @@
 """Seed 001, §6.4: the one-axis table driven against a wall."""
 
+import itertools
+from dataclasses import replace
+
 import pytest
 
 from compliant.errors import InputTypeError, ParameterError
 from compliant.simulate import (
+    KelvinVoigt,
     OneAxisTable,
     Profile,
     design_table_impedance,
     simulate_table,
+    table_contact_radius,
     wall_scenario,
 )
-from compliant.simulate.table import LBF_PER_IN
+from compliant.simulate.table import (
+    LBF_PER_IN,
+    contact_stability_bands,
+    simulated_stability_limit,
+)
 
 
 @pytest.fixture(scope="module")
@@ -54,3 +63,38 @@ def test_table_inputs_are_validated():
     design = design_table_impedance(table)
     with pytest.raises(InputTypeError, match="one channel"):
         simulate_table(table, design, Profile(times=[0.0], values=[[0.0, 0.0]]), duration=1.0)
+
+
+def test_stability_limit_of_the_simulated_plant_agrees_with_the_simulator(wall):
+    """The z-plane limit with the 1 kHz amplifier lies inside the bracket the simulator's
+    bisection finds (runs pressed on the wall, the envelope decaying or growing), and below
+    the ideal-amplifier limit; the same at zero contact damping, where it is half as large."""
+    table = wall.table
+    design = wall.run.design
+    limit = wall.stability_limit
+    (low, ideal), *_ = contact_stability_bands(table, design, 0.01, amplifier=False)
+    assert low < table.contact.stiffness and limit < 0.97 * ideal
+    assert table_contact_radius(table, design, 0.01, 0.99 * limit) < 1.0
+    assert table_contact_radius(table, design, 0.01, 1.01 * limit) > 1.0
+    found = simulated_stability_limit(table, design, (0.95 * limit, 1.05 * limit))
+    assert found.stable <= limit <= found.unstable
+    assert found.unstable / found.stable - 1.0 < 0.006
+    undamped = replace(table, contact=KelvinVoigt(stiffness=table.contact.stiffness, damping=0.0))
+    ((_, limit0),) = contact_stability_bands(undamped, design, 0.01)
+    assert 0.4 * limit < limit0 < 0.6 * limit
+    found0 = simulated_stability_limit(undamped, design, (0.95 * limit0, 1.05 * limit0))
+    assert found0.stable <= limit0 <= found0.unstable
+
+
+def test_the_stable_band_shrinks_to_nothing_with_much_contact_damping(wall):
+    """More contact damping raises the stiffness limit, until from some damping on no contact
+    stiffness is stable (the force feedback acts on the damping force too)."""
+    table, design = wall.table, wall.run.design
+    tops = []
+    for c in (0.0, 50.0, 100.0, 150.0):
+        ((_, top),) = contact_stability_bands(table, design, 0.01, damping=c)
+        tops.append(top)
+    assert all(b > a for a, b in itertools.pairwise(tops))
+    assert contact_stability_bands(table, design, 0.01, damping=200.0) == ()
+    with pytest.raises(ParameterError, match="damping must be non-negative"):
+        table_contact_radius(table, design, 0.01, 1e4, damping=-1.0)

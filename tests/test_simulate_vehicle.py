@@ -1,5 +1,7 @@
 """Seed 001, §6.3: the tethered vehicle under impedance control and under positioning control."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -9,11 +11,13 @@ from compliant.simulate import (
     TetheredVehicle,
     cable_tension_scenario,
     design_vehicle_impedance,
+    limit_cycle_ablation,
     positioning_scenario,
     simulate_tethered_vehicle,
 )
+from compliant.simulate.report import limit_cycle_table
 from compliant.simulate.units import FOOT, POUND_FORCE
-from compliant.simulate.vehicle import LBF_PER_FT
+from compliant.simulate.vehicle import LBF_PER_FT, SETTLED_BOUND
 
 
 @pytest.fixture(scope="module")
@@ -96,3 +100,35 @@ def test_vehicle_inputs_are_validated():
     )
     assert run.data.position.attrs["units"] == "m, m, rad"
     assert float(np.abs(run.data.tension).max()) == 0.0  # at rest, cable slack
+
+
+@pytest.fixture(scope="module")
+def ablation():
+    return limit_cycle_ablation(duration=70.0)
+
+
+def test_the_limit_cycle_needs_the_saturation_not_the_unstable_sampled_loop(ablation):
+    """At 200 Hz the sampled taut loop is stable and the same sway cycle appears; without
+    thrust saturation the cycle is gone (a short cable bounce at 100 Hz, settled at 200 Hz)."""
+    nominal, fast, free, free_fast = ablation.runs
+    assert not nominal.taut_loop_stable and fast.taut_loop_stable
+    assert 5.0 < nominal.sway.period < 8.0 and nominal.sway.amplitude > 0.1
+    assert fast.repeats(nominal)
+    assert not free.repeats(nominal) and not free_fast.repeats(nominal)
+    assert free.surge_residual > 10 * SETTLED_BOUND and free.surge.period < 0.3
+    assert free_fast.settled
+    assert not ablation.unstable_taut_loop_needed and ablation.saturation_needed
+    cause = ablation.cause()
+    assert "needs the thrust saturation." in cause
+    assert "unstable sampled loop with the taut cable — not needed" in cause
+
+
+def test_the_sway_cycle_rule_compares_period_and_amplitude(ablation):
+    nominal = ablation.runs[0]
+    slower = replace(nominal, sway=replace(nominal.sway, period=1.2 * nominal.sway.period))
+    smaller = replace(nominal, sway=replace(nominal.sway, amplitude=0.7 * nominal.sway.amplitude))
+    assert nominal.repeats(nominal)
+    assert not slower.repeats(nominal) and not smaller.repeats(nominal)
+    table = limit_cycle_table(ablation)
+    assert "| 200 Hz sampling | 200 | on | -0.086 +41.2j (stable) | sway cycle" in table
+    assert "| as simulated | 100 | on | 0.765 +40.7j (unstable) |" in table

@@ -41,6 +41,7 @@ force) until the pressing window ends.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -72,17 +73,21 @@ __all__ = [
     "RULE",
     "SEED_STATEMENTS",
     "SURFACES",
+    "HandAblation",
     "ImpactOutcome",
     "ImpactStudy",
     "PhaseMetrics",
     "PullOff",
+    "PullOffAblation",
     "best_per_surface",
     "classify",
     "firm_operator",
+    "hand_ablation",
     "impact_study",
     "impact_test",
     "kuka_drive_friction",
     "pull_off",
+    "pull_off_ablation",
 ]
 
 #: β_o/c_v of Fig. 2.15 (m/(N·s)).
@@ -685,4 +690,174 @@ def pull_off(
         extra_tool_force=float(tool_diff.max()),
         operator_force_difference=float(op_diff.max()),
         friction=friction,
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class HandAblation:
+    """The impact runs of one gain with another hand in the box (the suspected cause changed).
+
+    Attributes
+    ----------
+    gain : float
+        β_o/c_v (m/(N·s)).
+    masses : tuple of float
+        The hand's mass as simulated and as changed (kg).
+    outcomes : dict of (float, str) to ImpactOutcome
+        (hand mass, surface) → outcome.
+    """
+
+    gain: float
+    masses: tuple[float, float]
+    outcomes: dict[tuple[float, str], ImpactOutcome]
+
+    def surfaces(self) -> tuple[str, ...]:
+        """The surfaces run, in order."""
+        return tuple(dict.fromkeys(s for _, s in self.outcomes))
+
+    def changed(self) -> tuple[str, ...]:
+        """The surfaces whose class differs between the two hands."""
+        a, b = self.masses
+        return tuple(
+            s
+            for s in self.surfaces()
+            if self.outcomes[(a, s)].classification != self.outcomes[(b, s)].classification
+        )
+
+    def cause(self) -> str:
+        """What the runs say of the hand as the cause of the classes, computed from them."""
+        a, b = self.masses
+        changed = self.changed()
+        if not changed:
+            return (
+                f"The classes at β_o/c_v = {self.gain:g} do not depend on the hand: the same "
+                f"with {a:g} kg and {b:g} kg on every surface."
+            )
+        moves = "; ".join(
+            f"{s}: {self.outcomes[(a, s)].classification} with {a:g} kg, "
+            f"{self.outcomes[(b, s)].classification} with {b:g} kg"
+            for s in changed
+        )
+        return (
+            f"The classes at β_o/c_v = {self.gain:g} depend on the hand, which the seed does not "
+            f"give ({moves})."
+        )
+
+
+def hand_ablation(
+    study: ImpactStudy,
+    *,
+    gain: float = GAINS[-1],
+    mass: float = 2.1,
+    robot: ElasticJointRobot | None = None,
+) -> HandAblation:
+    """Rerun the impact tests of ``gain`` with a hand of ``mass`` (the rest of the operator kept).
+
+    Parameters
+    ----------
+    study : ImpactStudy
+        The study whose runs of ``gain`` are compared (run with :func:`firm_operator`).
+    gain : float
+        β_o/c_v (m/(N·s)), one of the study's gains.
+    mass : float
+        The other hand's mass (kg), inside the human box of §2.5.2; 2.1 kg (the box's nominal
+        hand) by default.
+    robot : ElasticJointRobot, optional
+        :func:`~compliant.robots.kuka_lwr4` by default.
+
+    Returns
+    -------
+    HandAblation
+    """
+    surfaces = tuple(s for g, s in study.outcomes if g == gain)
+    if not surfaces:
+        raise ParameterError(f"gain {gain!r} is not among the study's gains")
+    robot = kuka_lwr4() if robot is None else robot
+    hand = firm_operator()
+    other = replace(hand, mass=mass)
+    outcomes = {(hand.mass, s): study.outcomes[(gain, s)] for s in surfaces}
+    for s in surfaces:
+        outcomes[(mass, s)] = classify(impact_test(gain, s, robot=robot, operator=other), gain, s)
+    return HandAblation(gain=gain, masses=(hand.mass, mass), outcomes=outcomes)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PullOffAblation:
+    """The pull-off with softer joint position control (the suspected cause changed).
+
+    The short lift-off delay with link friction is attributed to the stiff joint controllers
+    overriding the friction; softening them is the test. The attribution is supported when the
+    delay with the softened gains is positive and at least ten times the nominal delay.
+
+    Attributes
+    ----------
+    nominal, softened : PullOff
+        With the robot's joint gains and with K_P scaled by ``gain_scale`` (K_D by its square
+        root, keeping the damping ratio of each joint's position loop).
+    gain_scale : float
+        The factor on K_P.
+    """
+
+    nominal: PullOff
+    softened: PullOff
+    gain_scale: float
+
+    @property
+    def supported(self) -> bool:
+        """Whether softening the joint control lengthens the stiction delay tenfold."""
+        a, b = self.nominal.stiction_time, self.softened.stiction_time
+        return bool(b > 0 and b >= 10.0 * abs(a))
+
+    def cause(self) -> str:
+        """What the runs say of the stiff joint control as the cause, computed from them."""
+        a, b = self.nominal, self.softened
+        measured = (
+            f"lift-off delay {1e3 * a.stiction_time:.1f} ms with the robot's joint gains, "
+            f"{1e3 * b.stiction_time:.1f} ms with K_P × {self.gain_scale:g} (extra tool force "
+            f"{a.extra_tool_force:.2f} N and {b.extra_tool_force:.2f} N)"
+        )
+        if self.supported:
+            return f"Stiff joint control overriding the friction is supported: {measured}."
+        return (
+            "Stiff joint control overriding the friction is not supported as the reason for the "
+            f"short delay: softening it does not lengthen the delay tenfold ({measured})."
+        )
+
+
+def pull_off_ablation(
+    nominal: PullOff | None = None,
+    *,
+    robot: ElasticJointRobot | None = None,
+    gain_scale: float = 0.1,
+) -> PullOffAblation:
+    """Rerun :func:`pull_off` with the joint position gains scaled by ``gain_scale``.
+
+    Parameters
+    ----------
+    nominal : PullOff, optional
+        The pull-off with the robot's gains (run here if not given).
+    robot : ElasticJointRobot, optional
+        :func:`~compliant.robots.kuka_lwr4` by default.
+    gain_scale : float
+        Factor on K_P, in (0, 1); K_D is scaled by its square root.
+
+    Returns
+    -------
+    PullOffAblation
+    """
+    if not (isinstance(gain_scale, int | float) and 0 < gain_scale < 1):
+        raise ParameterError(f"gain_scale must lie in (0, 1), got {gain_scale!r}")
+    robot = kuka_lwr4() if robot is None else robot
+    nominal = pull_off(robot=robot) if nominal is None else nominal
+    g = robot.gains
+    soft = replace(
+        robot,
+        gains=replace(
+            g, KP=gain_scale * np.asarray(g.KP), KD=math.sqrt(gain_scale) * np.asarray(g.KD)
+        ),
+    )
+    return PullOffAblation(
+        nominal=nominal,
+        softened=pull_off(robot=soft, friction=nominal.friction),
+        gain_scale=float(gain_scale),
     )

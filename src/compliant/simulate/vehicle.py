@@ -27,7 +27,7 @@ At rest with heading ψ₀ this is the seed's linear model (4.18) in the world c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import control
 import numpy as np
@@ -49,7 +49,11 @@ from compliant.simulate.signals import Profile
 from compliant.simulate.units import FOOT, POUND_FORCE, POUND_MASS
 
 __all__ = [
+    "SAME_CYCLE",
+    "SETTLED_BOUND",
+    "AblatedRun",
     "CableTensionScenario",
+    "LimitCycleAblation",
     "PositioningScenario",
     "TensionRegion",
     "TetheredVehicle",
@@ -59,6 +63,7 @@ __all__ = [
     "cable_tension_scenario",
     "design_vehicle_impedance",
     "design_vehicle_positioning",
+    "limit_cycle_ablation",
     "positioning_scenario",
     "sampled_contact_eigenvalue",
     "simulate_tethered_vehicle",
@@ -73,12 +78,15 @@ def _rotation(psi: float) -> NDArray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def _positive_vector(name: str, value: ArrayLike, unit: str, size: int = 3) -> NDArray:
+def _positive_vector(
+    name: str, value: ArrayLike, unit: str, size: int = 3, *, infinite: bool = False
+) -> NDArray:
     v = np.asarray(value, dtype=float)
     if v.shape != (size,):
         raise ShapeError(f"{name} must have {size} entries ({unit}), got shape {v.shape}")
-    if not np.all(np.isfinite(v)) or np.any(v <= 0):
-        raise ParameterError(f"{name} must be positive and finite ({unit}), got {v.tolist()}")
+    if np.any(np.isnan(v)) or np.any(v <= 0) or (not infinite and not np.all(np.isfinite(v))):
+        finite = "" if infinite else " and finite"
+        raise ParameterError(f"{name} must be positive{finite} ({unit}), got {v.tolist()}")
     v.setflags(write=False)
     return v
 
@@ -96,7 +104,8 @@ class TetheredVehicle:
     thruster_bandwidth : array_like, shape (3,)
         λ_a of the surge, sway and yaw channels (rad/s), > 0.
     thrust_limit : array_like, shape (3,)
-        Saturation of the surge and sway forces (N) and the yaw moment (N·m), > 0.
+        Saturation of the surge and sway forces (N) and the yaw moment (N·m), > 0; ``inf``
+        for a channel without saturation.
     cable_length : float
         Slack length L of the cable (m), > 0.
     cable : ContactLaw
@@ -129,7 +138,9 @@ class TetheredVehicle:
             _positive_vector("thruster_bandwidth", self.thruster_bandwidth, "rad/s"),
         )
         object.__setattr__(
-            self, "thrust_limit", _positive_vector("thrust_limit", self.thrust_limit, "N, N, N·m")
+            self,
+            "thrust_limit",
+            _positive_vector("thrust_limit", self.thrust_limit, "N, N, N·m", infinite=True),
         )
         if not (np.isfinite(self.cable_length) and self.cable_length > 0):
             raise ParameterError(f"cable_length must be positive (m), got {self.cable_length!r}")
@@ -970,6 +981,33 @@ class PositioningScenario:
     beyond_tension: float
 
 
+def _positioning_run(
+    vehicle: TetheredVehicle,
+    controller: VehiclePositioningController,
+    final: float,
+    length: float,
+    sample_time: float,
+    substeps: int = 1,
+    relinearize_every: int = 5,
+) -> VehicleRun:
+    """The command of Fig. 6-14: from 1 ft to ``final`` over 5–20 s (x, m), then held."""
+    L = vehicle.cable_length + vehicle.anchor[0]
+    start, y, psi = L - 2.0 * FOOT, float(vehicle.anchor[1]), controller.heading
+    command = Profile(
+        times=[0.0, 5.0, 20.0], values=[[start, y, psi], [start, y, psi], [final, y, psi]]
+    )
+    return simulate_tethered_vehicle(
+        vehicle,
+        controller,
+        command,
+        duration=length,
+        initial_position=(start, y, psi),
+        sample_time=sample_time,
+        substeps=substeps,
+        relinearize_every=relinearize_every,
+    )
+
+
 def positioning_scenario(
     vehicle: TetheredVehicle | None = None,
     *,
@@ -1020,22 +1058,10 @@ def positioning_scenario(
     psi = _recon_heading() if heading is None else float(heading)
     controller = design_vehicle_positioning(vehicle, heading=psi)
     L = vehicle.cable_length + vehicle.anchor[0]
-    start = L - 2.0 * FOOT
-    y = vehicle.anchor[1]
 
     def run_to(final: float, length: float) -> VehicleRun:
-        command = Profile(
-            times=[0.0, 5.0, 20.0], values=[[start, y, psi], [start, y, psi], [final, y, psi]]
-        )
-        return simulate_tethered_vehicle(
-            vehicle,
-            controller,
-            command,
-            duration=length,
-            initial_position=(start, y, psi),
-            sample_time=sample_time,
-            substeps=substeps,
-            relinearize_every=relinearize_every,
+        return _positioning_run(
+            vehicle, controller, final, length, sample_time, substeps, relinearize_every
         )
 
     run, beyond = run_to(L + offset, duration), run_to(L + 3.0 * FOOT, 60.0)
@@ -1056,4 +1082,208 @@ def positioning_scenario(
         contact_eigenvalue=sampled_contact_eigenvalue(vehicle, controller, sample_time),
         beyond=beyond,
         beyond_tension=float(beyond.data.tension.values[tb >= 50.0].mean()),
+    )
+
+
+#: Residual amplitude (m) of x or y on the measurement window below which a run of the
+#: positioning controller counts as settled: a tenth of the 1 cm the command lies beyond the
+#: cable.
+SETTLED_BOUND = 1e-3
+#: Relative deviation of the period (and, doubled, of the amplitude) within which an ablated
+#: run repeats the nominal run's cycle.
+SAME_CYCLE = 0.1
+
+
+@dataclass(frozen=True, kw_only=True)
+class AblatedRun:
+    """One run of the positioning scenario with a suspected cause of its cycle changed.
+
+    Attributes
+    ----------
+    name : str
+        What was changed ("as simulated" for the nominal run).
+    sample_time : float
+        Controller period (s).
+    saturation : bool
+        Whether the thrusts saturate at the vehicle's limits.
+    contact_eigenvalue : complex
+        :func:`sampled_contact_eigenvalue` at this sample time (1/s).
+    sway, surge : LimitCycle
+        The Y and X positions over the last 40 s (:func:`~compliant.simulate.metrics.limit_cycle`).
+    sway_residual, surge_residual : float
+        Half peak-to-peak of Y and X over the same window (m).
+    tension_range : tuple of float
+        (min, max) cable tension over the window (N).
+    """
+
+    name: str
+    sample_time: float
+    saturation: bool
+    contact_eigenvalue: complex
+    sway: LimitCycle
+    surge: LimitCycle
+    sway_residual: float
+    surge_residual: float
+    tension_range: tuple[float, float]
+
+    @property
+    def settled(self) -> bool:
+        """Both residuals at most :data:`SETTLED_BOUND`."""
+        return max(self.sway_residual, self.surge_residual) <= SETTLED_BOUND
+
+    @property
+    def taut_loop_stable(self) -> bool:
+        """Whether the sampled loop with the taut cable is stable (Re s < 0)."""
+        return self.contact_eigenvalue.real < 0.0
+
+    def repeats(self, other: AblatedRun) -> bool:
+        """Whether this run shows ``other``'s sway cycle: neither settled, the periods within
+        :data:`SAME_CYCLE` and the amplitudes within twice that of each other."""
+        a, b = self.sway, other.sway
+        return (
+            not self.settled
+            and not other.settled
+            and abs(a.period - b.period) <= SAME_CYCLE * b.period
+            and abs(a.amplitude - b.amplitude) <= 2.0 * SAME_CYCLE * b.amplitude
+        )
+
+    def describe(self) -> str:
+        """The measured motion in words and numbers."""
+        if self.settled:
+            return (
+                f"settled (x, y residuals {1e3 * self.surge_residual:.2g}, "
+                f"{1e3 * self.sway_residual:.2g} mm ≤ {1e3 * SETTLED_BOUND:g} mm)"
+            )
+        main, name = (
+            (self.sway, "sway")
+            if self.sway_residual >= self.surge_residual
+            else (self.surge, "surge")
+        )
+        return (
+            f"{name} cycle of period {main.period:.3g} s, amplitude {1e3 * main.amplitude:.3g} mm "
+            f"(sway {1e3 * self.sway_residual:.3g} mm, surge {1e3 * self.surge_residual:.3g} mm)"
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class LimitCycleAblation:
+    """The positioning scenario's limit cycle with each suspected cause removed.
+
+    Two causes are tested: the sampled loop with the taut cable being unstable at 100 Hz
+    (changed by sampling at 200 Hz, where it is stable), and the thrust saturation into which
+    the integrators wind up (removed). A cause is *needed* for the cycle if the cycle is gone
+    in every run without it; it is *not needed* if the cycle reappears in a run without it.
+
+    Attributes
+    ----------
+    runs : tuple of AblatedRun
+        As simulated; at 200 Hz; without saturation; without saturation at 200 Hz.
+    unstable_taut_loop_needed, saturation_needed : bool
+        Whether each cause is needed for the nominal cycle by the rule above.
+    """
+
+    runs: tuple[AblatedRun, ...]
+    unstable_taut_loop_needed: bool
+    saturation_needed: bool
+
+    def cause(self) -> str:
+        """The cause the runs support, as text computed from them."""
+        nominal = self.runs[0]
+        free = [r for r in self.runs[1:] if not r.saturation]
+        stable = [r for r in self.runs[1:] if r.saturation and r.taut_loop_stable]
+
+        def listing(runs: list[AblatedRun]) -> str:
+            return "; ".join(
+                f"{r.name} (s = {r.contact_eigenvalue.real:.3f} {r.contact_eigenvalue.imag:+.1f}j"
+                f" 1/s, {'stable' if r.taut_loop_stable else 'unstable'}): {r.describe()}"
+                for r in runs
+            )
+
+        causes = {
+            "the thrust saturation": (self.saturation_needed, free),
+            "an unstable sampled loop with the taut cable": (
+                self.unstable_taut_loop_needed,
+                stable,
+            ),
+        }
+        needed = [name for name, (need, _) in causes.items() if need]
+        lines = [
+            f"The nominal {nominal.describe()} needs "
+            + (" and ".join(needed) if needed else "neither tested cause alone")
+            + "."
+        ]
+        for name, (need, runs) in causes.items():
+            verdict = "needed: the cycle is gone" if need else "not needed: the cycle reappears"
+            lines.append(f"Without {name} — {verdict} ({listing(runs)}).")
+        return " ".join(lines)
+
+
+def limit_cycle_ablation(
+    vehicle: TetheredVehicle | None = None,
+    *,
+    heading: float | None = None,
+    offset: float = 0.01,
+    duration: float = 100.0,
+    fast_sample_time: float = 0.005,
+) -> LimitCycleAblation:
+    """Run the positioning scenario (first run) with its suspected causes changed.
+
+    Parameters
+    ----------
+    vehicle : TetheredVehicle, optional
+        :meth:`TetheredVehicle.recon` by default.
+    heading : float, optional
+        ψ₀ (rad); 30° by default.
+    offset : float
+        Command beyond the slack length (m), > 0.
+    duration : float
+        Length of each run (s), > 60; measured over its last 40 s.
+    fast_sample_time : float
+        The shorter controller period (s), below the nominal 0.01 s.
+
+    Returns
+    -------
+    LimitCycleAblation
+    """
+    if not duration > 60.0:
+        raise ParameterError(f"duration must exceed 60 s, got {duration!r}")
+    if not (np.isfinite(fast_sample_time) and 0 < fast_sample_time < 0.01):
+        raise ParameterError(f"fast_sample_time must lie in (0, 0.01) s, got {fast_sample_time!r}")
+    vehicle = TetheredVehicle.recon() if vehicle is None else vehicle
+    psi = _recon_heading() if heading is None else float(heading)
+    controller = design_vehicle_positioning(vehicle, heading=psi)
+    free = replace(vehicle, thrust_limit=np.full(3, np.inf))
+    window = (duration - 40.0, duration)
+    runs = []
+    for name, plant, T in (
+        ("as simulated", vehicle, 0.01),
+        (f"{1 / fast_sample_time:.0f} Hz sampling", vehicle, fast_sample_time),
+        ("no thrust saturation", free, 0.01),
+        (f"no thrust saturation, {1 / fast_sample_time:.0f} Hz", free, fast_sample_time),
+    ):
+        run = _positioning_run(
+            plant, controller, plant.cable_length + plant.anchor[0] + offset, duration, T
+        )
+        t, position = run.data.time.values, run.data.position.values
+        tension = run.data.tension.values[t >= window[0]]
+        runs.append(
+            AblatedRun(
+                name=name,
+                sample_time=T,
+                saturation=bool(np.all(np.isfinite(plant.thrust_limit))),
+                contact_eigenvalue=sampled_contact_eigenvalue(plant, controller, T),
+                sway=limit_cycle(t, position[:, 1], window),
+                surge=limit_cycle(t, position[:, 0], window),
+                sway_residual=residual_amplitude(t, position[:, 1], window),
+                surge_residual=residual_amplitude(t, position[:, 0], window),
+                tension_range=(float(tension.min()), float(tension.max())),
+            )
+        )
+    nominal = runs[0]
+    stable = [r for r in runs[1:] if r.taut_loop_stable and r.saturation]
+    unsaturated = [r for r in runs[1:] if not r.saturation]
+    return LimitCycleAblation(
+        runs=tuple(runs),
+        unstable_taut_loop_needed=bool(stable) and not any(r.repeats(nominal) for r in stable),
+        saturation_needed=bool(unsaturated) and not any(r.repeats(nominal) for r in unsaturated),
     )

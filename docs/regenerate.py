@@ -13,22 +13,28 @@ hand.
   ranking, each structure's optimum and its normalized criteria, next to the seed's Table 2.1.
 - ``classical_kuka`` (docs/classical.md): the classical two-port tests against the certified
   margin on the KUKA admittance map of the amplification reproduction.
+- ``simulate_impacts``, ``simulate_hand``, ``simulate_pull_off``, ``simulate_limit_cycle``,
+  ``simulate_table_limits`` (docs/simulate.md): the nine impact runs with the measured
+  quantities behind each class, and the ablations and stability limits of
+  ``compliant simulate report``.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from compliant.simulate import ImpactStudy, impact_study
 from compliant.study import StudySpec, controller_comparison, ranking_statement, run_study
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The pages that hold numbers blocks.
-PAGES = (ROOT / "docs" / "study.md", ROOT / "docs" / "classical.md")
+PAGES = (ROOT / "docs" / "study.md", ROOT / "docs" / "classical.md", ROOT / "docs" / "simulate.md")
 BLOCK = re.compile(r"(<!-- numbers: (\w+) -->\n)(.*?)(<!-- end numbers -->)", re.DOTALL)
 
 
@@ -74,7 +80,105 @@ def classical_kuka() -> str:
     return "\n".join(lines[3:]) + "\n"  # without the heading
 
 
-WRITERS = {"table_2_1": table_2_1, "classical_kuka": classical_kuka}
+@functools.cache
+def _impact_study() -> ImpactStudy:
+    """The nine impact runs, run once for every block that quotes them."""
+    return impact_study()
+
+
+def simulate_impacts() -> str:
+    """The impact outcomes per gain and surface, and the measured quantities at the top gain."""
+    from compliant.simulate.impacts import GAINS, RULE, SURFACES
+
+    study = _impact_study()
+    lines = [
+        "| β_o/c_v | " + " | ".join(SURFACES) + " | robust margin |",
+        "|---|" + "---|" * len(SURFACES) + "---|",
+    ]
+    for g in GAINS:
+        cells = []
+        for s in SURFACES:
+            o = study.outcomes[(g, s)]
+            cell = o.classification
+            if o.classification == "settled":
+                cell += f", {o.settling_time:.2f} s"
+            if study.best.get(s) == g:
+                cell += " (best)"
+            cells.append(cell)
+        m = study.margins[g]
+        margin = (
+            f"≥ {float(m.margin):.3g}" if str(m.capped_by) == "mass" else f"{float(m.margin):.3g}"
+        )
+        lines.append(f"| {g:g} | " + " | ".join(cells) + f" | {margin} |")
+    lines += ["", f"Rule: {RULE}. Measured at β_o/c_v = {GAINS[-1]:g}:", ""]
+    lines += [f"- {s}: {study.outcomes[(GAINS[-1], s)].evidence}" for s in SURFACES]
+    return "\n".join(lines) + "\n"
+
+
+def simulate_hand() -> str:
+    """The top gain's impact runs with the 2.1 kg hand."""
+    from compliant.simulate import hand_ablation
+    from compliant.simulate.report import hand_table
+
+    hands = hand_ablation(_impact_study())
+    return hand_table(hands) + "\n\n" + hands.cause() + "\n"
+
+
+def simulate_pull_off() -> str:
+    """The pull-off with the robot's joint gains and with K_P × 0.1."""
+    from compliant.simulate import pull_off_ablation
+
+    ablation = pull_off_ablation()
+    return ablation.cause() + "\n"
+
+
+def simulate_limit_cycle() -> str:
+    """The vehicle's limit cycle at 200 Hz and without thrust saturation."""
+    from compliant.simulate import limit_cycle_ablation
+    from compliant.simulate.report import limit_cycle_table
+
+    ablation = limit_cycle_ablation()
+    return limit_cycle_table(ablation) + "\n\n" + ablation.cause() + "\n"
+
+
+def simulate_table_limits() -> str:
+    """The table's stability limit, the simulator's bracket and the damping dependence."""
+    from compliant.simulate import (
+        OneAxisTable,
+        contact_stability_bands,
+        design_table_impedance,
+        simulated_stability_limit,
+    )
+    from compliant.simulate.report import damping_table
+    from compliant.simulate.table import LBF_PER_IN
+
+    table = OneAxisTable.seed_table()
+    design = design_table_impedance(table)
+    k = table.contact.stiffness
+    ((_, limit),) = [b for b in contact_stability_bands(table, design, 0.01) if b[0] <= k <= b[1]]
+    ((_, ideal),) = [
+        b
+        for b in contact_stability_bands(table, design, 0.01, amplifier=False)
+        if b[0] <= k <= b[1]
+    ]
+    found = simulated_stability_limit(table, design, (0.9 * limit, 1.1 * limit))
+    return (
+        f"Sampled loop with the 1 kHz amplifier: stable up to {limit / LBF_PER_IN:.1f} lbf/in "
+        f"({limit:.4g} N/m); with an ideal amplifier {ideal / LBF_PER_IN:.1f} lbf/in. Simulator "
+        f"bisection ({len(found.runs)} runs): stable at {found.stable / LBF_PER_IN:.2f} lbf/in, "
+        f"growing at {found.unstable / LBF_PER_IN:.2f} lbf/in.\n\n" + damping_table(table) + "\n"
+    )
+
+
+WRITERS = {
+    "table_2_1": table_2_1,
+    "classical_kuka": classical_kuka,
+    "simulate_impacts": simulate_impacts,
+    "simulate_hand": simulate_hand,
+    "simulate_pull_off": simulate_pull_off,
+    "simulate_limit_cycle": simulate_limit_cycle,
+    "simulate_table_limits": simulate_table_limits,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

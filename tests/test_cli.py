@@ -51,6 +51,9 @@ def test_simulate_impact_prints_the_classified_outcome(capsys):
     out = capsys.readouterr().out
     assert out.startswith("β_o/c_v = 0.0115 on rubber: ")
     assert any(word in out for word in ("settled", "sustained oscillation", "divergent"))
+    # the measured quantities and the rule are printed next to the label
+    assert "\n  measured, pressing: F_o: r = " in out and ", σ " in out
+    assert "\n  rule: bound = 5 % of the force scale; divergent: " in out
 
 
 JOINTS = """stiffness = [14960, 14960, 8500, 8500, 8500, 3230, 3230]

@@ -3,7 +3,10 @@
 :func:`write_simulation_report` runs the impact tests and the pull-off (seed 000, §2.6.2), the
 tethered vehicle under both controllers and the table against the wall (seed 001,
 §6.3–6.4), saves the Figs. 2.15, 2.16, 6-13, 6-14 and 6-16 analogues and ``summary.md``
-with the nine impact outcomes next to the robust margins and the seed's statements.
+with the nine impact outcomes (each class next to the measured quantities it rests on) beside
+the robust margins and the seed's statements, the ablations of the explained outcomes (the
+suspected cause changed, the cause the runs support computed from them) and the table's
+stability limit for the simulated plant, checked by the simulator, against the contact damping.
 """
 
 from __future__ import annotations

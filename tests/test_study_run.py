@@ -159,7 +159,12 @@ def test_the_optimum_is_the_least_global_cost_over_admissible_sets(reference):
                 if n == s.name
             ]
             best = min(
-                ((t[i], level, ds, i) for level, ds, t in mine for i in [int(np.nanargmin(t))]),
+                (
+                    (t[i], level, ds, i)
+                    for level, ds, t in mine
+                    if np.any(np.isfinite(t))  # a pruned block may hold no verified set
+                    for i in [int(np.nanargmin(t))]
+                ),
                 key=lambda x: x[0],
             )
             total, level, ds, i = best

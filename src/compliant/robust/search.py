@@ -35,6 +35,8 @@ REFINE_ROUNDS = 16
 LEVELS_PER_ROUND = 3
 #: A pruned grid search first brackets every SCOUT_STEP-th frequency.
 SCOUT_STEP = 4
+#: The grid witness first tests every WITNESS_STEP-th frequency (a multiple of SCOUT_STEP).
+WITNESS_STEP = 16
 
 
 #: Relative floor of the rectangles' half-widths: a parameter with a zero-width range makes
@@ -210,8 +212,9 @@ def grid_witness(
     environment: UncertainImpedance,
     level: float,
 ) -> NDArray:
-    """The first frequency of ``omega`` (every :data:`SCOUT_STEP`-th first) where the boxes
-    scaled by ``level`` hold a destabilizing pair, by the exact zero test; NaN where none.
+    """The first frequency of ``omega`` (every :data:`WITNESS_STEP`-th first, then every
+    :data:`SCOUT_STEP`-th, then the rest) where the boxes scaled by ``level`` hold a
+    destabilizing pair, by the exact zero test; NaN where none.
 
     A zero at ω of the loop with both boxes scaled by κ = ``level`` proves κ(ω) ≤ ``level``,
     so the margin is at most ``level`` (seed 000, eq. 2.11). Each two-port is tested on its
@@ -234,9 +237,12 @@ def grid_witness(
     """
     n_pt, n_w = Y.shape[:2]
     found = np.full(n_pt, np.nan)
-    scout = np.arange(0, n_w, SCOUT_STEP)
     todo = np.arange(n_pt)
-    for cols in (scout, np.setdiff1d(np.arange(n_w), scout)):
+    tested = np.zeros(n_w, dtype=bool)
+    # Coarse to fine: a κ(ω) below the level over a wide band is found in the first pass.
+    for step in (WITNESS_STEP, SCOUT_STEP, 1):
+        cols = np.flatnonzero(~tested & (np.arange(n_w) % step == 0))
+        tested[cols] = True
         if not (todo.size and cols.size):
             continue
         pt, col = np.repeat(todo, cols.size), np.tile(cols, todo.size)

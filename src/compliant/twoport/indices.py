@@ -674,26 +674,49 @@ def performance_costs(
         set point (a pole on the imaginary axis or in the right half-plane, or integral
         action with ``reference="dc"``), ∞ where it overflows.
     """
+    from compliant.twoport.kernels import frequency_costs
+
     w = DEFAULT_OMEGA if omega is None else frequency_grid(omega)
-    Y = twoport.axis_response(w, axis)
-    t, y, set_point = twoport.step_response_eo(
-        axis, tau=tau, n_samples=n_samples, reference=reference, missing="nan"
+    if isinstance(amplification, bool) or not isinstance(
+        amplification, int | float | np.integer | np.floating
+    ):
+        raise InputTypeError(f"amplification must be a real number, got {amplification!r}")
+    b = float(amplification)
+    if not (np.isfinite(b) and b > 0):
+        raise ParameterError(
+            f"amplification, the β of C_β (dimensionless), must be positive and finite, got {b!r}"
+        )
+    if twoport.outer_loop.sample_time is None:  # G(jω) from its coefficients, compiled
+        basis = twoport.basis(w)
+        H = basis.axis_factor(axis)
+        regulators = (twoport.regulator_o, twoport.regulator_e)
+        shape = np.broadcast_shapes(*(r.batch_shape for r in regulators))
+        g_o, g_e = (_rational(r, 1j * basis.omega, shape) for r in regulators)
+    else:
+        H, g_o, g_e = twoport.axis_factor_response(w, axis)
+        shape = g_o.shape[:-1]
+        g_o, g_e = (np.ascontiguousarray(g.reshape(-1, w.size)) for g in (g_o, g_e))
+    c_beta, c_t = frequency_costs(
+        np.ascontiguousarray(H[:, :, :2]), np.ascontiguousarray(H[:, :, 2]), g_o, g_e, b
     )
-    y = np.asarray(y, dtype=float)
-    set_point = np.asarray(set_point, dtype=float)
-    batch = y.shape[:-1]
-    series = set_point.shape == y.shape
-    defined = np.all(np.isfinite(set_point), axis=-1) if series else np.isfinite(set_point)
-    finite = np.all(np.isfinite(y), axis=-1)
-    C_I = np.where(defined, np.inf, np.nan).reshape(batch)
-    ok = defined & finite
-    if np.any(ok):
-        C_I[ok] = itae(t, y[ok], set_point[ok])
+    C_I = twoport.itae_eo(axis, tau=tau, n_samples=n_samples, reference=reference)
     return {
-        "C_beta": np.asarray(amplification_cost(Y, amplification), dtype=float),
-        "C_T": np.asarray(transparency_cost(Y), dtype=float),
-        "C_I": C_I,
+        "C_beta": c_beta.reshape(shape),
+        "C_T": c_t.reshape(shape),
+        "C_I": np.asarray(C_I, dtype=float).reshape(shape),
     }
+
+
+def _rational(regulator: object, s: NDArray, shape: tuple[int, ...]) -> NDArray:
+    """G(s) of every set of a regulator grid, shape (P, n_s) (kernel
+    :func:`~compliant.twoport.kernels.rational_response`)."""
+    from compliant.twoport.kernels import rational_response
+
+    num, den = regulator.polynomials()
+    size = int(np.prod(shape))
+    num = np.broadcast_to(num, (*shape, num.shape[-1])).reshape(size, -1).astype(complex)
+    den = np.broadcast_to(den, (*shape, den.shape[-1])).reshape(size, -1).astype(complex)
+    return rational_response(np.ascontiguousarray(num), np.ascontiguousarray(den), s)
 
 
 def global_cost(

@@ -288,6 +288,98 @@ def _step_states(A: NDArray, B: NDArray, t: NDArray) -> NDArray:
     return x
 
 
+#: Largest condition number of the eigenvectors of H₂'s state matrix for the modal step
+#: response (:class:`_ModalPath`); above it, the exact discretization is used.
+MODAL_CONDITION_LIMIT = 1e8
+#: A regulator pole within this relative distance of a pole of H₂ is integrated by the exact
+#: discretization (the modal form divides by their difference).
+MODAL_SEPARATION = 1e-4
+
+
+@dataclass(frozen=True)
+class _ModalPath:
+    """H₂(s) = C_h (sI − A_h)⁻¹ B_h = Σ_i ρ_i/(s − λ_i) in modal form, for the step responses
+    of H₂ filtered by first-order regulators without a matrix exponential per regulator.
+
+    With w(t) = Σ_i ρ_i (e^{λ_i t} − 1)/λ_i the step response of H₂, a regulator
+    g(s) = D + C/(s − λ_g) adds D w(t) + C x(t), x(t) = ∫₀ᵗ e^{λ_g (t−s)} w(s) ds
+    = Σ_i (ρ_i/λ_i) [(e^{λ_i t} − e^{λ_g t})/(λ_i − λ_g) − (e^{λ_g t} − 1)/λ_g]
+    ((e^{λ_g t} − 1)/λ_g = t for λ_g = 0). One eigendecomposition of A_h serves every
+    regulator pole of a grid; w itself comes from the exact discretization.
+    """
+
+    lam: NDArray  # λ_i
+    rho: NDArray  # ρ_i
+    E: NDArray  # e^{λ_i t}, shape (n_t, n_h)
+    w: NDArray  # step response of H₂ (exact discretization), shape (n_t,)
+    t: NDArray
+
+    @classmethod
+    def build(cls, A: NDArray, B: NDArray, C: NDArray, t: NDArray) -> _ModalPath | None:
+        """The modal form of (A, B, C), or None where it is not accurate enough (defective
+        or ill-conditioned eigenvectors, or a pole at s = 0)."""
+        lam, V = np.linalg.eig(A)
+        top = np.abs(lam).max(initial=0.0)
+        if lam.size == 0 or np.any(np.abs(lam) <= 1e-9 * top):
+            return None
+        if np.linalg.cond(V) > MODAL_CONDITION_LIMIT:
+            return None
+        rho = (C @ V) * np.linalg.solve(V, B.astype(complex))
+        w = _step_states(A[None], B[None], t)[0] @ C
+        return cls(lam=lam, rho=rho, E=np.exp(np.outer(t, lam)), w=w, t=t)
+
+    @property
+    def dc(self) -> float:
+        """H₂(0) = −Σ ρ_i/λ_i."""
+        return float(-np.sum(self.rho / self.lam).real)
+
+    @property
+    def slope(self) -> float:
+        """H₂'(0) = −Σ ρ_i/λ_i²."""
+        return float(-np.sum(self.rho / self.lam**2).real)
+
+    def filtered(self, poles: NDArray) -> NDArray | None:
+        """x(t) for each regulator pole λ_g (real), shape (U, n_t); None if a pole lies
+        within :data:`MODAL_SEPARATION` of a pole of H₂."""
+        lam = self.lam[:, None]
+        gap = np.abs(lam - poles[None, :])
+        scale = np.maximum(np.maximum(np.abs(lam), np.abs(poles)[None, :]), 1.0)
+        if np.any(gap <= MODAL_SEPARATION * scale):
+            return None
+        r = (self.rho / self.lam)[:, None]
+        first = self.E @ (r / (lam - poles[None, :]))  # Σ (ρ/λ) e^{λ t}/(λ − λ_g)
+        second = np.sum(r / (lam - poles[None, :]), axis=0)  # Σ (ρ/λ)/(λ − λ_g)
+        tg = np.outer(self.t, poles)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            phi = np.where(poles == 0, self.t[:, None], np.expm1(tg) / poles)
+        x = first - np.exp(tg) * second - phi * np.sum(r)
+        return x.real.T
+
+
+@dataclass(frozen=True)
+class _ModalPiece:
+    """Sets of one realization group on the modal path: y = y₁ + D w + C x[inverse]."""
+
+    rows: NDArray
+    x: NDArray  # (U, n_t): the filtered responses of the group's distinct poles
+    inverse: NDArray
+    D: NDArray
+    C: NDArray
+
+
+@dataclass(frozen=True)
+class _EoResponse:
+    """Y_eo's step response per set (:meth:`TwoPort._eo_response`)."""
+
+    y: NDArray | None  # (P, n_t) for the sets in ``materialized``
+    materialized: NDArray
+    laurent: NDArray
+    settles: NDArray
+    y1: NDArray
+    w: NDArray
+    pieces: list[_ModalPiece]
+
+
 def laurent_coefficients(
     A: NDArray, B: NDArray, C: NDArray, orders: NDArray, inverse: NDArray | None = None
 ) -> NDArray:
@@ -543,6 +635,22 @@ class TwoPortBasis:
     Y0: NDArray
     N: NDArray
     path: NDArray
+
+    def axis_factor(self, axis: int | str) -> NDArray:
+        """H = [Y₀ | n] of one axis: the 2×2 two-port with the regulators off and the port
+        velocities' response to the regulator path, shape (n_omega, 2, 3).
+
+        Parameters
+        ----------
+        axis : int or str
+            "x", "y", "z" (translations) or "rx", "ry", "rz".
+        """
+        k = _axis_index(axis)
+        idx = [k, 6 + k]
+        return np.concatenate(
+            [self.Y0[:, idx][:, :, idx], (self.N[:, idx, k] * self.path[:, None])[:, :, None]],
+            axis=-1,
+        )
 
     def axis_response(self, g_o: ArrayLike, g_e: ArrayLike, axis: int | str) -> NDArray:
         """Per-axis 2×2 two-port for regulator responses ``g_o``, ``g_e`` (§2.4).
@@ -1107,11 +1215,7 @@ class TwoPort:
             The regulators as run by the outer loop, broadcast to the two-port's batch shape.
         """
         b = self.basis(omega)
-        k = _axis_index(axis)
-        idx = [k, 6 + k]
-        H = np.concatenate(
-            [b.Y0[:, idx][:, :, idx], (b.N[:, idx, k] * b.path[:, None])[:, :, None]], axis=-1
-        )
+        H = b.axis_factor(axis)
         go, ge = self._regulator_responses(b.omega)
         shape = np.broadcast_shapes(go.shape, ge.shape)
         return H, np.broadcast_to(go, shape), np.broadcast_to(ge, shape)
@@ -1167,6 +1271,7 @@ class TwoPort:
         *,
         reference: Literal["dc", "asymptote"] = "dc",
         missing: Literal["raise", "nan"] = "raise",
+        method: Literal["modal", "exact"] = "modal",
     ) -> tuple[NDArray, NDArray, NDArray]:
         """Step response of Y_eo (operator force → environment-port velocity) per parameter set.
 
@@ -1207,6 +1312,13 @@ class TwoPort:
             The set point: the constant steady state, or the steady-state response y_ss(t).
         missing : {"raise", "nan"}
             For a parameter set without a set point: raise, or give it NaN set points.
+        method : {"modal", "exact"}
+            "exact": the exact discretization above for every distinct denominator. "modal"
+            (default): for regulators of order ≤ 1, H₂'s modal form filtered by the regulator
+            pole in closed form (:class:`_ModalPath`, one eigendecomposition per call, no
+            matrix exponential per pole), falling back to "exact" where H₂'s eigenvectors are
+            ill-conditioned or a regulator pole is close to one of H₂'s; it agrees with
+            "exact" to 1e-9 of the response's largest value (``tests/test_twoport_itae.py``).
 
         Returns
         -------
@@ -1240,49 +1352,12 @@ class TwoPort:
             raise ParameterError(f"reference must be 'dc' or 'asymptote', got {reference!r}")
         if missing not in ("raise", "nan"):
             raise ParameterError(f"missing must be 'raise' or 'nan', got {missing!r}")
-        n = self.linearization.n
+        if method not in ("modal", "exact"):
+            raise ParameterError(f"method must be 'modal' or 'exact', got {method!r}")
         t = np.linspace(0.0, tau, n_samples)
-        mech = self._mechanical_state_space()
-        Am, Bm, Ce = mech.A, mech.B, mech.C[6 + k]
-        Bt = Bm[:, :n] @ self._stacked_jacobian[k]
-        Bv = Bm[:, n:] @ self._redundancy_resolution[:, k]
-        p = self.outer_loop.path_state_space()
-        Ap, Bp, Cp, Dp = (np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
-        nm, npth = Am.shape[0], Ap.shape[0]
-        nh = nm + npth  # H₂ = mechanical response to v_d, after the path factor
-        Ah = np.zeros((nh, nh))
-        Ah[:nm, :nm], Ah[:nm, nm:], Ah[nm:, nm:] = Am, np.outer(Bv, Cp[0]), Ap
-        Bh = np.concatenate([Bv * Dp[0, 0], Bp[:, 0]])
-        Ch = np.concatenate([Ce, np.zeros(npth)])
-        y1 = _step_states(Am[None], Bt[None], t)[0] @ Ce
-        reg = self.regulator_o
-        shape = reg.batch_shape
-        size = int(np.prod(shape))
-        q = nh + max(int(np.shape(reg.polynomials()[1])[-1]) - 1, 0)  # bounds the pole order
-        orders = np.arange(-q, 1)
-        h1 = laurent_coefficients(Am[None], Bt[None], Ce[None], orders)[0]
-        y = np.empty((size, t.size))
-        laurent = np.empty((size, orders.size))
-        settles = np.empty(size, dtype=bool)
-        mech_settles = bool(np.all(settling_poles(np.linalg.eigvals(Ah))))
-        for group in reg.realization_groups():
-            U, r = group.A.shape[0], group.A.shape[-1]
-            A = np.zeros((U, nh + r, nh + r))
-            A[:, :nh, :nh] = Ah
-            if r:
-                A[:, nh, :nh] = Ch  # the regulator filters H₂'s output w = C_h x_h
-            A[:, nh:, nh:] = group.A
-            B = np.zeros((U, nh + r))
-            B[:, :nh] = Bh
-            x = _step_states(A, B, t)
-            rows, inv = group.index, group.inverse
-            y[rows] = y1 + group.D[:, None] * (x[..., :nh] @ Ch)[inv]
-            for c in range(r):
-                y[rows] += group.C[:, c, None] * x[inv, :, nh + c]
-            out = np.concatenate([group.D[:, None] * Ch, group.C], axis=-1)  # y₂ = out · x
-            laurent[rows] = h1 + laurent_coefficients(A, B, out, orders, inv)
-            regulator_poles = np.linalg.eigvals(group.A) if r else np.zeros((U, 0))
-            settles[rows] = mech_settles & np.all(settling_poles(regulator_poles), axis=-1)[inv]
+        response = self._eo_response(k, t, method, materialize=True)
+        y, laurent, settles = response.y, response.laurent, response.settles
+        shape = self.regulator_o.batch_shape
         pole = laurent[:, :-1] if reference == "dc" else np.zeros_like(laurent[:, :-1])
         if missing == "raise":
             require_set_point(
@@ -1301,6 +1376,157 @@ class TwoPort:
         set_point = steady_state_response(laurent, t)
         set_point[absent] = np.nan
         return t, y.reshape(*shape, t.size), set_point.reshape(*shape, t.size)
+
+    def itae_eo(
+        self,
+        axis: int | str,
+        tau: float = 1.0,
+        n_samples: int = 1001,
+        *,
+        reference: Literal["dc", "asymptote"] = "asymptote",
+    ) -> NDArray:
+        """C_I of eq. 2.25 per parameter set: the ITAE of :meth:`step_response_eo` against
+        its set point, by the trapezoid rule on the same samples.
+
+        Regulators of order ≤ 1 are integrated by a compiled kernel over the modal parts of
+        the response (one pass per set, no (sets × samples) array:
+        :func:`compliant.twoport.kernels.first_order_itae`); others from the response of
+        :meth:`step_response_eo` by :func:`~compliant.twoport.itae`.
+
+        Parameters
+        ----------
+        axis, tau, n_samples, reference
+            As for :meth:`step_response_eo`.
+
+        Returns
+        -------
+        ndarray, shape (*batch,)
+            m·s/N; NaN where the response has no set point, ∞ where it overflows.
+        """
+        from compliant.twoport.indices import itae
+        from compliant.twoport.kernels import first_order_itae
+
+        k = _axis_index(axis)
+        if _positive_or_none("tau", tau, "s") is None:
+            raise ParameterError("tau must be a positive time (s), got None")
+        n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
+        if reference not in ("dc", "asymptote"):
+            raise ParameterError(f"reference must be 'dc' or 'asymptote', got {reference!r}")
+        shape = self.regulator_o.batch_shape
+        t = np.linspace(0.0, tau, n_samples)
+        response = self._eo_response(k, t, "modal", materialize=False)
+        laurent, settles = response.laurent, response.settles
+        pole = laurent[:, :-1]
+        if reference == "dc":
+            absent = np.any(pole != 0, axis=-1) | ~settles
+            a0, a1 = laurent[:, -1], np.zeros(laurent.shape[0])
+        else:
+            absent = np.any(pole[:, :-1] != 0, axis=-1) | ~settles  # no t² or higher terms
+            a0, a1 = laurent[:, -1], laurent[:, -2]
+        a0 = np.where(absent, np.nan, a0)
+        out = np.empty(laurent.shape[0])
+        for piece in response.pieces:
+            out[piece.rows] = first_order_itae(
+                t, response.y1, response.w, piece.x, piece.inverse, piece.D, piece.C,
+                a0[piece.rows], a1[piece.rows],
+            )  # fmt: skip
+        if response.y is not None:
+            rows = np.flatnonzero(response.materialized)
+            y = response.y[rows]
+            finite = np.all(np.isfinite(y), axis=-1)
+            values = np.where(absent[rows], np.nan, np.inf)
+            ok = finite & ~absent[rows]
+            if np.any(ok):
+                sp = a0[rows][ok, None] + a1[rows][ok, None] * t
+                values[ok] = itae(t, y[ok], sp)
+            out[rows] = values
+        return out.reshape(shape)
+
+    def _eo_response(
+        self, k: int, t: NDArray, method: Literal["modal", "exact"], *, materialize: bool
+    ) -> _EoResponse:
+        """The step response of Y_eo on ``t`` (:meth:`step_response_eo`), with its Laurent
+        coefficients at s = 0 and whether it settles; unless ``materialize``, the sets of
+        first-order regulators on the modal path are left as their modal parts."""
+        n = self.linearization.n
+        mech = self._mechanical_state_space()
+        Am, Bm, Ce = mech.A, mech.B, mech.C[6 + k]
+        Bt = Bm[:, :n] @ self._stacked_jacobian[k]
+        Bv = Bm[:, n:] @ self._redundancy_resolution[:, k]
+        p = self.outer_loop.path_state_space()
+        Ap, Bp, Cp, Dp = (np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
+        nm, npth = Am.shape[0], Ap.shape[0]
+        nh = nm + npth  # H₂ = mechanical response to v_d, after the path factor
+        Ah = np.zeros((nh, nh))
+        Ah[:nm, :nm], Ah[:nm, nm:], Ah[nm:, nm:] = Am, np.outer(Bv, Cp[0]), Ap
+        Bh = np.concatenate([Bv * Dp[0, 0], Bp[:, 0]])
+        Ch = np.concatenate([Ce, np.zeros(npth)])
+        y1 = _step_states(Am[None], Bt[None], t)[0] @ Ce
+        reg = self.regulator_o
+        size = int(np.prod(reg.batch_shape))
+        q = nh + max(int(np.shape(reg.polynomials()[1])[-1]) - 1, 0)  # bounds the pole order
+        orders = np.arange(-q, 1)
+        h1 = laurent_coefficients(Am[None], Bt[None], Ce[None], orders)[0]
+        y = np.empty((size, t.size)) if materialize else None
+        materialized = np.zeros(size, dtype=bool)
+        pieces: list[_ModalPiece] = []
+        laurent = np.empty((size, orders.size))
+        settles = np.empty(size, dtype=bool)
+        mech_settles = bool(np.all(settling_poles(np.linalg.eigvals(Ah))))
+        modal = _ModalPath.build(Ah, Bh, Ch, t) if method == "modal" else None
+        for group in reg.realization_groups():
+            U, r = group.A.shape[0], group.A.shape[-1]
+            rows, inv = group.index, group.inverse
+            regulator_poles = np.linalg.eigvals(group.A) if r else np.zeros((U, 0))
+            settles[rows] = mech_settles & np.all(settling_poles(regulator_poles), axis=-1)[inv]
+            x_g = modal.filtered(group.A[:, 0, 0]) if modal is not None and r == 1 else None
+            if modal is not None and (r == 0 or x_g is not None):
+                # g = D + C/(s − λ_g): y₂ = D w + C x (docs/twoport.md, "Modal ITAE").
+                x = x_g if r == 1 else np.zeros((1, t.size))
+                c = group.C[:, 0] if r == 1 else np.zeros(rows.size)
+                if materialize:
+                    y[rows] = y1 + group.D[:, None] * modal.w + c[:, None] * x[inv]
+                else:
+                    pieces.append(_ModalPiece(rows, x, inv if r == 1 else 0 * inv, group.D, c))
+                lau = np.zeros((rows.size, orders.size))
+                lau[:, -1] = group.D * modal.dc
+                if r == 1:
+                    pole = group.A[inv, 0, 0]
+                    integrating = pole == 0
+                    with np.errstate(divide="ignore"):
+                        lau[:, -1] += np.where(
+                            integrating,
+                            group.C[:, 0] * modal.slope,
+                            -group.C[:, 0] / pole * modal.dc,
+                        )
+                    lau[:, -2] = np.where(integrating, group.C[:, 0] * modal.dc, 0.0)
+                laurent[rows] = h1 + lau
+                continue
+            if y is None:
+                y = np.empty((size, t.size))
+            materialized[rows] = True
+            A = np.zeros((U, nh + r, nh + r))
+            A[:, :nh, :nh] = Ah
+            if r:
+                A[:, nh, :nh] = Ch  # the regulator filters H₂'s output w = C_h x_h
+            A[:, nh:, nh:] = group.A
+            B = np.zeros((U, nh + r))
+            B[:, :nh] = Bh
+            x = _step_states(A, B, t)
+            y[rows] = y1 + group.D[:, None] * (x[..., :nh] @ Ch)[inv]
+            for c in range(r):
+                y[rows] += group.C[:, c, None] * x[inv, :, nh + c]
+            out = np.concatenate([group.D[:, None] * Ch, group.C], axis=-1)  # y₂ = out · x
+            laurent[rows] = h1 + laurent_coefficients(A, B, out, orders, inv)
+        return _EoResponse(
+            y=y,
+            materialized=materialized if not materialize else np.ones(size, dtype=bool),
+            laurent=laurent,
+            settles=settles,
+            y1=y1,
+            w=modal.w if modal is not None else np.zeros(t.size),
+            pieces=pieces,
+        )
 
     def reduced_axis_model(
         self, axis: int | str, threshold: float = 1e-7, omega: ArrayLike | None = None

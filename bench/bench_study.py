@@ -1,16 +1,19 @@
 """Benchmark of optimization studies (run on demand, not a test).
 
-    python bench/bench_study.py [--full DIR] [--units N] [--sample N]
+    python bench/bench_study.py [--units N] [--sample N] [--skip-full]
 
 1. ``studies/demo.toml`` end to end on the default executor (all cores): time per stage.
 2. The same study on a Dask LocalCluster of 2 workers: time per stage and whether the results
    are identical to the default run.
 3. For each structure of ``studies/full.toml``: ``--units`` sampled units (250 parameter sets
-   each, spread over the configurations, axes and the grid) evaluated in one vectorized call
-   each, against the same work done point by point (one margin call, one frequency response
-   and one step response per parameter set) on ``--sample`` sets of the first of them.
-4. The full study extrapolated from the sampled units: units and parameter sets per level,
-   CPU time, and wall time on this machine's cores. ``--full DIR`` runs it instead.
+   each, spread over the configurations, axes and the grid) evaluated in full (every set's
+   certified margin and costs, as the exhaustive evaluation does) in one vectorized call each,
+   against the same work done point by point on ``--sample`` sets of the first of them; and
+   the time per parameter set of each stage on the same sets: nominal stability, costs, the
+   grid's destabilizing pairs, the certified margin.
+4. The exhaustive full study extrapolated from the sampled units (the baseline), and
+   ``studies/full.toml`` run as shipped (pruned evaluation, default executor): wall time per
+   stage, units and parameter sets per kind, and the ratio to the baseline.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ import numpy as np
 import xarray as xr
 
 from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
-from compliant.robust import robust_stability_margin
+from compliant.robust import destabilizing_grid_frequency, robust_stability_margin
+from compliant.robust.nominal import nominal_stability
 from compliant.study import (
     DaskExecutor,
     LocalExecutor,
@@ -36,7 +40,14 @@ from compliant.study import (
     level_zero_grids,
     run_study,
 )
-from compliant.twoport import TwoPort, amplification_cost, itae, transparency_cost
+from compliant.study.evaluate import WITNESS_LEVEL, robot_at
+from compliant.twoport import (
+    TwoPort,
+    amplification_cost,
+    itae,
+    performance_costs,
+    transparency_cost,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -81,9 +92,52 @@ def _point_by_point(spec, robot, q, unit, index) -> float:
     return time.perf_counter() - t0
 
 
+def _stage_seconds(spec, q, unit) -> dict[str, float]:
+    """Seconds per parameter set of each stage on the sets of ``unit``, each stage alone."""
+    structure = spec.structure(unit.structure)
+    tp = TwoPort.from_robot(
+        robot_at(spec.robot, q),
+        q,
+        regulator_o=structure.regulator(unit.parameters),
+        amplification=spec.amplification,
+    )
+    out = {}
+    t0 = time.perf_counter()
+    nominal_stability(*tp.axis_realization(unit.axis), spec.operator, spec.environment)
+    out["nominal stability"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    performance_costs(
+        tp,
+        unit.axis,
+        spec.amplification,
+        spec.cost_omega,
+        tau=spec.cost.itae_horizon,
+        n_samples=spec.cost.itae_samples,
+        reference=spec.cost.itae_reference,
+    )
+    out["costs"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    destabilizing_grid_frequency(
+        tp, spec.operator, spec.environment, spec.margin_omega, axis=unit.axis,
+        level=WITNESS_LEVEL,
+    )  # fmt: skip
+    out["grid witness (with nominal)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GridLimitedWarning)
+        try:
+            robust_stability_margin(
+                tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=unit.axis
+            )
+        except UnstableNominalLoopError:
+            pass
+    out["certified margin (with nominal)"] = time.perf_counter() - t0
+    return {k: v / unit.size for k, v in out.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--full", type=Path, help="run studies/full.toml into this directory")
+    parser.add_argument("--skip-full", action="store_true", help="do not run studies/full.toml")
     parser.add_argument("--units", type=int, default=3, help="units sampled per structure")
     parser.add_argument("--sample", type=int, default=10, help="sets done point by point")
     args = parser.parse_args()
@@ -150,24 +204,52 @@ def main() -> None:
             f"{', '.join(f'{t:.1f}' for t in times)} | {seconds_per_set[name] * 1e3:.1f} | "
             f"{single * 1e3:.1f} | {single / first:.1f} (against {unit.key}) |"
         )
+    print("\n## full.toml: time per parameter set of each stage (sampled units, µs)\n")
+    stages = {name: [] for name in units}
+    for name, us in units.items():
+        for unit in us[:: max(1, len(us) // args.units)][: args.units]:
+            stages[name].append(_stage_seconds(full, configurations[unit.configuration][1], unit))
+    names = list(stages[next(iter(stages))][0])
+    print("| structure | " + " | ".join(names) + " |")
+    print("|---|" + "---|" * len(names))
+    for name, rows in stages.items():
+        mean = {k: np.mean([r[k] for r in rows]) * 1e6 for k in names}
+        print(f"| {name} | " + " | ".join(f"{mean[k]:.0f}" for k in names) + " |")
     n_sets = {name: sum(u.size for u in us) for name, us in units.items()}
     cpu = sum(seconds_per_set[k] * n_sets[k] for k in n_sets)
     levels = full.refinement.levels + 1
-    print("\n## full.toml extrapolated from the sampled units\n")
+    baseline = levels * cpu / cores
+    print("\n## full.toml exhaustive (every set's margin), extrapolated from the sampled units\n")
     print(
         f"- level 0: {sum(len(u) for u in units.values())} units, {sum(n_sets.values())} "
         f"parameter sets ({', '.join(f'{k} {v}' for k, v in n_sets.items())})"
     )
     print(
         f"- level 0: about {cpu:.0f} s of CPU, {cpu / cores:.0f} s of wall time on {cores} "
-        f"cores; all {levels} levels (refinement levels of the same size; a structure without "
-        f"a ranked set is not refined): about {levels * cpu / cores:.0f} s of wall time"
+        f"cores; all {levels} levels (refinement levels of the same size): about "
+        f"{baseline:.0f} s of wall time"
     )
-    if args.full is not None:
+    if args.skip_full:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        run = run_study(full, args.full)
-        print(f"\n## full.toml run: {time.perf_counter() - t0:.0f} s; {_stages(run)}")
-        print(f"- {run.units} units, {run.reused} reused, {run.computed} computed")
+        run = run_study(full, Path(tmp) / "full", progress=None)
+        wall = time.perf_counter() - t0
+    print(f"\n## full.toml as shipped (pruned evaluation, {run.executor})\n")
+    print(f"- full study: {wall:.1f} s wall ({wall / baseline:.3f} of the exhaustive estimate)")
+    print(f"- stages: {_stages(run)}")
+    kinds = {"k": "full (the maps)", "c": "costs", "m": "margins"}
+    print("\n| units | count | parameter sets | CPU s | µs per set |\n|---|---|---|---|---|")
+    for tag, label in kinds.items():
+        keys = [k for k in run.unit_keys if k.rsplit("-", 1)[1].startswith(tag)]
+        mask = np.isin(run.unit_keys, keys)
+        n, cpu_s = int(run.unit_sizes[mask].sum()), float(run.unit_seconds[mask].sum())
+        print(f"| {label} | {mask.sum()} | {n} | {cpu_s:.1f} | {cpu_s / max(n, 1) * 1e6:.0f} |")
+    optimum = run.results.optimum
+    print(
+        f"\n- margins decided: {int(optimum.n_evaluated.sum())} of "
+        f"{int(optimum.n_sets.sum())} parameter sets"
+    )
 
 
 if __name__ == "__main__":

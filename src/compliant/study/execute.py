@@ -269,6 +269,8 @@ class StudyRun:
         ones, as recorded when they were computed), in planning order.
     unit_sizes : ndarray
         Parameter sets of each unit, in the same order.
+    unit_keys : ndarray of str
+        The units' keys (:attr:`Unit.key`), in the same order.
     """
 
     results: StudyResults
@@ -280,6 +282,7 @@ class StudyRun:
     stage_seconds: dict[str, float]
     unit_seconds: NDArray
     unit_sizes: NDArray
+    unit_keys: NDArray
 
 
 def _not_evaluated(n: int) -> dict[str, NDArray]:
@@ -436,6 +439,7 @@ def run_study(
     blocks: dict[tuple[int, str, int, str], tuple[dict[str, NDArray], Block]] = {}
     seconds: list[float] = []
     sizes: list[int] = []
+    keys: list[str] = []
     n_units = n_reused = 0
     with ResultsStore.lock(out):
         store = ResultsStore.create(
@@ -480,6 +484,7 @@ def run_study(
                     blocks[(level, s, c, a)] = (params, block)
                     seconds += unit_seconds
                     sizes += [u.size for u in us]
+                    keys += [u.key for u in us]
                 stages[f"level {level}"] = time.perf_counter() - t_level
                 if not pruned:
                     continue
@@ -506,6 +511,7 @@ def run_study(
                             block[name][u.positions] = result[name]
                         seconds.append(float(result["seconds"]))
                         sizes.append(u.size)
+                        keys.append(u.key)
                 stages[f"level {level} margins"] = time.perf_counter() - t_margins
         t_assembly = time.perf_counter()
         with single_threaded():
@@ -526,6 +532,7 @@ def run_study(
         stage_seconds=stages,
         unit_seconds=np.array(seconds),
         unit_sizes=np.array(sizes),
+        unit_keys=np.array(keys),
     )
 
 

@@ -30,7 +30,6 @@ import xarray as xr
 
 from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
 from compliant.robust import destabilizing_grid_frequency, robust_stability_margin
-from compliant.robust.nominal import nominal_stability
 from compliant.study import (
     DaskExecutor,
     LocalExecutor,
@@ -93,7 +92,8 @@ def _point_by_point(spec, robot, q, unit, index) -> float:
 
 
 def _stage_seconds(spec, q, unit) -> dict[str, float]:
-    """Seconds per parameter set of each stage on the sets of ``unit``, each stage alone."""
+    """Seconds per parameter set of each stage on the sets of ``unit``, each stage alone
+    (the second of two calls: the first compiles and fills caches)."""
     structure = spec.structure(unit.structure)
     tp = TwoPort.from_robot(
         robot_at(spec.robot, q),
@@ -101,38 +101,45 @@ def _stage_seconds(spec, q, unit) -> dict[str, float]:
         regulator_o=structure.regulator(unit.parameters),
         amplification=spec.amplification,
     )
+
+    def costs() -> None:
+        performance_costs(
+            tp,
+            unit.axis,
+            spec.amplification,
+            spec.cost_omega,
+            tau=spec.cost.itae_horizon,
+            n_samples=spec.cost.itae_samples,
+            reference=spec.cost.itae_reference,
+        )
+
+    def screening() -> None:
+        destabilizing_grid_frequency(
+            tp, spec.operator, spec.environment, spec.margin_omega, axis=unit.axis,
+            level=WITNESS_LEVEL,
+        )  # fmt: skip
+
+    def margin() -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GridLimitedWarning)
+            try:
+                robust_stability_margin(
+                    tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=unit.axis
+                )
+            except UnstableNominalLoopError:
+                pass
+
     out = {}
-    t0 = time.perf_counter()
-    nominal_stability(*tp.axis_realization(unit.axis), spec.operator, spec.environment)
-    out["nominal stability"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    performance_costs(
-        tp,
-        unit.axis,
-        spec.amplification,
-        spec.cost_omega,
-        tau=spec.cost.itae_horizon,
-        n_samples=spec.cost.itae_samples,
-        reference=spec.cost.itae_reference,
-    )
-    out["costs"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    destabilizing_grid_frequency(
-        tp, spec.operator, spec.environment, spec.margin_omega, axis=unit.axis,
-        level=WITNESS_LEVEL,
-    )  # fmt: skip
-    out["grid witness (with nominal)"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", GridLimitedWarning)
-        try:
-            robust_stability_margin(
-                tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=unit.axis
-            )
-        except UnstableNominalLoopError:
-            pass
-    out["certified margin (with nominal)"] = time.perf_counter() - t0
-    return {k: v / unit.size for k, v in out.items()}
+    for name, stage in (
+        ("costs", costs),
+        ("nominal stability + grid witness", screening),
+        ("certified margin (nominal included)", margin),
+    ):
+        stage()
+        t0 = time.perf_counter()
+        stage()
+        out[name] = (time.perf_counter() - t0) / unit.size
+    return out
 
 
 def main() -> None:

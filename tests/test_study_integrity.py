@@ -65,8 +65,10 @@ def test_a_unit_runs_with_one_blas_thread_whatever_the_environment():
     )
     outside, inside, after = json.loads(out.stdout)
     assert outside and max(outside.values()) == 2
-    assert set(inside.values()) == {1}
-    assert after == outside
+    # Inside: every pool at one thread, scipy's BLAS (loaded for the limit) included.
+    assert set(inside.values()) == {1} and set(outside) <= set(inside)
+    assert any("scipy" in name for name in inside)
+    assert {k: after[k] for k in outside} == outside
 
 
 @pytest.mark.parametrize("threads", ["1", "2"], ids=["OPENBLAS_NUM_THREADS=1", "=2"])

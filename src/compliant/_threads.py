@@ -12,17 +12,27 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Iterator
+from functools import cache
 
-from threadpoolctl import threadpool_info, threadpool_limits
+from threadpoolctl import ThreadpoolController, threadpool_info
 
 __all__ = ["numerical_threads", "single_threaded"]
+
+
+@cache
+def _controller() -> ThreadpoolController:
+    """The process's thread pools, found once (a search of the loaded libraries costs ~10 ms)
+    after loading every library that brings one (numpy's and scipy's BLAS)."""
+    import scipy.linalg  # noqa: F401  (its BLAS, loaded on first use otherwise)
+
+    return ThreadpoolController()
 
 
 @contextlib.contextmanager
 def single_threaded() -> Iterator[None]:
     """Limit every BLAS and OpenMP thread pool of the process to one thread inside the block
     (restored on exit)."""
-    with threadpool_limits(limits=1):
+    with _controller().limit(limits=1):
         yield
 
 

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from compliant._threads import single_threaded
 from compliant.errors import GridLimitedWarning, UnstableNominalLoopError
 from compliant.robots import ElasticJointRobot
+from compliant.robots.elastic_joint import ElasticJointLinearization
 from compliant.robust import destabilizing_grid_frequency, robust_stability_margin
 from compliant.robust.result import CappedBy
 from compliant.study.spec import RobotSpec, StudySpec
@@ -61,6 +62,11 @@ RESULT_FIELDS = (*MARGIN_FIELDS, *COST_FIELDS)
 @lru_cache(maxsize=64)
 def _robot(spec: RobotSpec, q: tuple[float, ...]) -> ElasticJointRobot:
     return spec.build_at(np.array(q))
+
+
+@lru_cache(maxsize=64)
+def _linearization(spec: RobotSpec, q: tuple[float, ...]) -> ElasticJointLinearization:
+    return _robot(spec, q).linearize(np.array(q))
 
 
 def robot_at(spec: RobotSpec, q: NDArray) -> ElasticJointRobot:
@@ -118,13 +124,14 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
 
 
 def _twoport(spec: StudySpec, q: NDArray, unit: Unit, rows: NDArray | None = None) -> TwoPort:
-    """The two-port of a unit's sets (those of ``rows`` only, if given)."""
+    """The two-port of a unit's sets (those of ``rows`` only, if given), G_e = G_o/β, on the
+    process's one linearization of the configuration (its bases are shared)."""
     params = unit.parameters if rows is None else {k: v[rows] for k, v in unit.parameters.items()}
-    return TwoPort.from_robot(
-        robot_at(spec.robot, q),
-        q,
-        regulator_o=spec.structure(unit.structure).regulator(params),
-        amplification=spec.amplification,
+    regulator = spec.structure(unit.structure).regulator(params)
+    return TwoPort(
+        linearization=_linearization(spec.robot, tuple(float(x) for x in np.asarray(q).ravel())),
+        regulator_o=regulator,
+        regulator_e=regulator.scaled(1.0 / spec.amplification),
     )
 
 

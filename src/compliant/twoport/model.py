@@ -19,8 +19,9 @@ one column of N: a rank-one update that is evaluated for whole parameter grids a
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
 
 import numpy as np
@@ -515,6 +516,17 @@ def _positive_or_none(name: str, value: object, unit: str) -> float | None:
     return float(value)
 
 
+#: Grids whose :meth:`TwoPort.basis` is kept per linearization.
+BASIS_CACHE = 8
+#: id(linearization) → (weak reference to it, {(variant, gravity, outer loop, grid): basis}).
+_BASES: dict[int, tuple[weakref.ref, dict[tuple, TwoPortBasis]]] = {}
+
+
+def _forget_bases(ident: int, _: object) -> None:
+    """Drop the bases of a linearization that no longer exists."""
+    _BASES.pop(ident, None)
+
+
 @dataclass(frozen=True, kw_only=True)
 class OuterLoop:
     """How the force loop runs: continuous (the seed) or sampled as on the real robot.
@@ -938,12 +950,35 @@ class TwoPort:
     def basis(self, omega: ArrayLike) -> TwoPortBasis:
         """Precompute the regulator-independent part on ``omega`` (one batched solve per ω).
 
+        Two-ports on the same linearization share it: it is computed once per linearization,
+        variant, outer loop and grid (:data:`BASIS_CACHE` grids per linearization, read-only
+        arrays), so the many regulator batches of a study pay for it once.
+
         Parameters
         ----------
         omega : array_like, shape (n_omega,)
             Frequencies (rad/s), positive.
         """
         w = positive_frequencies(omega, "the seed variant has a pole at s = 0")
+        lin = self.linearization
+        ident = id(lin)
+        entry = _BASES.get(ident)
+        if entry is None or entry[0]() is not lin:
+            entry = (weakref.ref(lin, partial(_forget_bases, ident)), {})
+            _BASES[ident] = entry
+        key = (self.variant, self.include_gravity_stiffness, self.outer_loop, w.tobytes())
+        found = entry[1].get(key)
+        if found is None:
+            found = self._basis(w)
+            for array in (found.omega, found.Y0, found.N, found.path):
+                array.setflags(write=False)
+            if len(entry[1]) >= BASIS_CACHE:
+                entry[1].pop(next(iter(entry[1])))
+            entry[1][key] = found
+        return found
+
+    def _basis(self, w: NDArray) -> TwoPortBasis:
+        """:meth:`basis` on positive frequencies, computed."""
         s = 1j * w
         A1, A2, A3, A4 = self._polynomial_blocks(s)
         J = self._stacked_jacobian

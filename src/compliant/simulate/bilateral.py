@@ -28,12 +28,19 @@ import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from compliant.controllers import Admittance, Regulator, as_regulator
-from compliant.errors import InputTypeError, ParameterError
+from compliant.errors import InputTypeError, ParameterError, SimulationError
 from compliant.robots.elastic_joint import ElasticJointRobot
+from compliant.simulate import bilateral_kernel
 from compliant.simulate.contacts import ContactLaw, contact_force
 from compliant.simulate.discrete import DelayLine, DiscreteSystem
 from compliant.simulate.elastic_joint import ElasticJointDynamics, JointOptions
-from compliant.simulate.integrator import EventRecord, IntegratorSettings, Trajectory, integrate
+from compliant.simulate.integrator import (
+    EventRecord,
+    IntegratorSettings,
+    Trajectory,
+    balancing,
+    integrate,
+)
 from compliant.simulate.operator import Operator
 from compliant.simulate.results import time_series
 from compliant.simulate.signals import Profile
@@ -515,8 +522,66 @@ def simulate_bilateral(
     settings = IntegratorSettings(
         sample_time=loop.sample_time, substeps=substeps, relinearize_every=relinearize_every
     )
+    if bilateral_kernel.supports(plant):
+        return _compiled_run(plant, x0, duration, settings)
     traj = integrate(plant, x0, duration, settings)
     return _run_dataset(plant, traj, loop)
+
+
+def _compiled_run(
+    plant: _BilateralPlant, x0: NDArray, duration: float, settings: IntegratorSettings
+) -> BilateralRun:
+    """The run by :func:`compliant.simulate.bilateral_kernel.run` (the same method as
+    :func:`~compliant.simulate.integrator.integrate`, compiled)."""
+    if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
+        raise ParameterError(f"duration must be positive (s), got {duration!r}")
+    n = plant.n
+    model = bilateral_kernel.kernel_model(plant, settings)
+    hold0 = bilateral_kernel.first_hold(model, x0)
+    active0 = np.array(
+        [
+            plant.surface is not None
+            and bilateral_kernel.activation(model, x0, bilateral_kernel._kinematics(model, x0[:n]))
+            > 0
+        ]
+    )
+    scale = balancing(bilateral_kernel.jacobian(model, 0.0, x0, hold0, active0))
+    model = model._replace(scale=np.ascontiguousarray(scale))
+    n_samples = max(1, round(duration / settings.sample_time))
+    out = bilateral_kernel.run(model, x0, n_samples)
+    t, X, hold, _, ev_time, ev_onset, stop, stop_value, error, error_time = out[1:11]
+    propagators, derivatives, vo, ve, tool, contact = out[11:]
+    if error == 1:
+        raise SimulationError(
+            f"the state became non-finite at t = {error_time:.6g} s: the plant or its "
+            "controller diverged beyond floating-point range"
+        )
+    if error == 2:
+        raise SimulationError(
+            f"contact 0 switched more than {settings.max_events_per_sample} times in the "
+            f"sample starting at t = {error_time:.6g} s (chattering): add contact "
+            "damping or shorten the step"
+        )
+    reason = {
+        0: "",
+        1: f"sensor force {stop_value:.0f} N above the safety limit {plant.safety.force:g} N",
+        2: f"tool {stop_value:.3f} m from its start, beyond {plant.safety.travel:g} m",
+        3: "a joint left its limits",
+    }[int(stop)]
+    n = plant.n
+    events = tuple(
+        EventRecord(float(te), 0, bool(on)) for te, on in zip(ev_time, ev_onset, strict=True)
+    )
+    return _dataset(
+        plant,
+        t,
+        X,
+        hold,
+        (vo, ve, tool, contact, X[:, 4 * n : 4 * n + 3], X[:, 4 * n + 3 :]),
+        events,
+        reason,
+        {"propagators": int(propagators), "derivatives": int(derivatives)},
+    )
 
 
 def _run_dataset(plant: _BilateralPlant, traj: Trajectory, loop: AdmittanceLoop) -> BilateralRun:
@@ -542,32 +607,53 @@ def _run_dataset(plant: _BilateralPlant, traj: Trajectory, loop: AdmittanceLoop)
         else:
             Fo.append(ports["hand"])
             Fe.append(-ports["contact"])
-    theta_d = traj.hold[:, :n]
-    g_d = traj.hold[:, n:]
+    return _dataset(
+        plant,
+        t,
+        X,
+        traj.hold,
+        tuple(np.array(a) for a in (vo, ve, tool, contact, Fo, Fe)),
+        traj.events,
+        traj.stop_reason,
+        {"propagators": traj.propagators, "derivatives": traj.derivatives},
+    )
+
+
+def _dataset(
+    plant: _BilateralPlant,
+    t: NDArray,
+    X: NDArray,
+    hold: NDArray,
+    ports: tuple[NDArray, ...],
+    events: tuple[EventRecord, ...],
+    stop_reason: str,
+    cost: dict[str, int],
+) -> BilateralRun:
+    """The :class:`BilateralRun` of sampled states, held values and port quantities
+    (vo, ve, tool height, contact force, F_o, F_e)."""
+    n, loop = plant.n, plant.loop
+    vo, ve, tool, contact, Fo, Fe = ports
+    theta_d = hold[:, :n]
+    g_d = hold[:, n:]
     data = time_series(
         t,
         {
             "q": (("joint",), X[:, :n], "rad", "link positions"),
             "theta": (("joint",), X[:, 2 * n : 3 * n], "rad", "motor positions"),
             "q_d": (("joint",), theta_d - g_d / plant.dyn.K, "rad", "desired link positions"),
-            "operator_force": (("axis",), np.array(Fo), "N", "operator force F_o (sensor)"),
-            "environment_force": (("axis",), np.array(Fe), "N", "environment force F_e (sensor)"),
-            "contact_force": ((), np.array(contact), "N", "surface push on the tool"),
-            "operator_velocity": (("axis",), np.array(vo), "m/s", "handle velocity V_o"),
-            "environment_velocity": (("axis",), np.array(ve), "m/s", "tool velocity V_e"),
-            "tool_height": ((), np.array(tool), "m", "z of the end-effector sensor"),
+            "operator_force": (("axis",), Fo, "N", "operator force F_o (sensor)"),
+            "environment_force": (("axis",), Fe, "N", "environment force F_e (sensor)"),
+            "contact_force": ((), contact, "N", "surface push on the tool"),
+            "operator_velocity": (("axis",), vo, "m/s", "handle velocity V_o"),
+            "environment_velocity": (("axis",), ve, "m/s", "tool velocity V_e"),
+            "tool_height": ((), tool, "m", "z of the end-effector sensor"),
         },
         coords={"axis": list(_AXES), "joint": [f"joint {i + 1}" for i in range(n)]},
         attrs={
             "sample_time_s": loop.sample_time,
             "delay_samples": loop.delay_samples,
             "filtered_sensors": int(plant.filtered),
-            "stop_reason": traj.stop_reason,
+            "stop_reason": stop_reason,
         },
     )
-    return BilateralRun(
-        data=data,
-        events=traj.events,
-        stop_reason=traj.stop_reason,
-        cost={"propagators": traj.propagators, "derivatives": traj.derivatives},
-    )
+    return BilateralRun(data=data, events=events, stop_reason=stop_reason, cost=cost)

@@ -118,6 +118,11 @@ RELEASE = 2.1
 WINDOW = (0.9, 2.05)
 #: Window of the free motion after the release, the hand still on the handle (s).
 RELEASE_WINDOW = (2.4, 3.0)
+#: Loop samples between Jacobian refreshes of the impact runs (contact events refresh it
+#: too): 20 ms, over which M(q) and the port Jacobians barely change; refreshing every
+#: sample instead moves the contact force by less than halving the step does
+#: (``bench/bench_simulate.py`` prints both).
+RELINEARIZE_SAMPLES = 20
 #: Gap between the tool and the surface at rest (m).
 GAP = 0.010
 #: Relative band of the settling time and residual-amplitude thresholds.
@@ -441,7 +446,8 @@ def impact_test(
     duration : float
         Simulated time (s).
     substeps : int
-        Integration steps per 1 ms sample.
+        Integration steps per 1 ms sample; the Jacobian is refreshed every
+        :data:`RELINEARIZE_SAMPLES` samples and at every contact event.
 
     Returns
     -------
@@ -465,6 +471,7 @@ def impact_test(
         surface=Surface(law=law, height=float(tool[2]) - GAP),
         joint=joint,
         substeps=substeps,
+        relinearize_every=RELINEARIZE_SAMPLES * substeps,
     )
 
 

@@ -95,3 +95,53 @@ def test_compiled_run_matches_the_reference_path(robot):
         assert np.abs(a - b).max() <= 1e-7 * np.abs(b).max(), name
         assert np.array_equal(a, again.data[name].values), name
     assert fast.data.contact_force.values.max() > 50.0  # the tool did press on the surface
+
+
+def test_environment_mass_in_both_paths(robot):
+    """A 0.8 kg environment body at the tool: the sensor reads F_e = m_e a_e − (surface push);
+    the compiled derivative and Jacobian equal the reference's, which matches finite
+    differences."""
+    from compliant.simulate import KelvinVoigt, bilateral_kernel
+
+    q0 = np.array(KUKA_LWR4_POSES["stiff"])
+    tool = robot.frame_position(q0, robot.frames.end_effector)
+    surface = Surface(
+        law=KelvinVoigt(stiffness=9.15e4, damping=80.0), height=float(tool[2]) + 1e-3, mass=0.8
+    )
+    loop = AdmittanceLoop.amplification(0.017, 0.005)
+    plant = _BilateralPlant(
+        robot, q0, loop, JointOptions(), firm_operator(), surface, None, SafetyLimits()
+    )
+    rng = np.random.default_rng(3)
+    x = np.zeros(plant.n_states)
+    x[:7], x[14:21] = q0, plant.dyn.equilibrium(q0)
+    x += 1e-3 * rng.standard_normal(x.size) * np.r_[np.ones(14), 1e-2 * np.ones(14), np.ones(6)]
+    hold, active = plant.sample(0, 0.0, x), np.array([True])
+    f = plant.derivative(0.2, x, hold, active)
+    # F_e of the filter's input: m_e a_e minus the surface push, a_e from pinocchio
+    n, dyn = 7, plant.dyn
+    ddq = f[n : 2 * n]
+    a_e = dyn.frame_acceleration("end_effector", x[:n], x[n : 2 * n], ddq)
+    dyn.kinematics(x[:n])
+    delta = surface.height - dyn.frame_position("end_effector")[2]
+    rate = -(dyn.frame_jacobian("end_effector")[2] @ x[n : 2 * n])
+    push = surface.law.force(float(delta), float(rate))[0]
+    F_e = 0.8 * a_e - np.array([0.0, 0.0, push])
+    assert np.abs(f[4 * n + 3 :] - plant.wf * (F_e - x[4 * n + 3 :])).max() < 1e-9 * plant.wf
+    model = bilateral_kernel.kernel_model(plant, IntegratorSettings(sample_time=1e-3))
+    kin = bilateral_kernel._kinematics(model, x[:n])
+    f_fast = bilateral_kernel._derivative(model, 0.2, x, kin, hold, active)
+    assert np.abs(f_fast - f).max() < 1e-12 * np.abs(f).max()
+    A = plant.jacobian(0.2, x, hold, active)
+    eps, numeric = 1e-7, np.empty_like(A)
+    for j in range(x.size):
+        dx = np.zeros(x.size)
+        dx[j] = eps
+        numeric[:, j] = (
+            plant.derivative(0.2, x + dx, hold, active)
+            - plant.derivative(0.2, x - dx, hold, active)
+        ) / (2 * eps)
+    scale = np.abs(numeric).max(axis=1, keepdims=True) + 1e-12
+    assert np.abs((A - numeric) / scale).max() < 2e-2
+    A_fast = bilateral_kernel.jacobian(model, 0.2, x, hold, active)
+    assert np.abs((A_fast - A) / scale).max() < 1e-8

@@ -170,6 +170,13 @@ class Surface:
         Penalty law of the surface (the end-effector sensor's penetration below it).
     height : float
         World z of the surface (m).
+    mass : float
+        Mass m_e of the environment's body (kg), ≥ 0: a point mass that moves with the
+        end-effector sensor, beyond it (the sensor measures F_e = m_e a_e − (surface push)),
+        its weight carried by the environment. With the law's k_e and c_e the environment
+        in contact is Z_e = m_e s + c_e + k_e/s, the impedance of the seed's boxes
+        (§2.4.1); before the first contact the mass rides with the tool. 0 by default (a
+        massless surface).
 
     Raises
     ------
@@ -179,12 +186,16 @@ class Surface:
 
     law: ContactLaw
     height: float
+    mass: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.law, ContactLaw):
             raise InputTypeError(f"law must be a ContactLaw, got {type(self.law).__name__}")
         if not np.isfinite(self.height):
             raise ParameterError(f"height must be finite (m), got {self.height!r}")
+        m = self.mass
+        if isinstance(m, bool) or not isinstance(m, int | float) or not (np.isfinite(m) and m >= 0):
+            raise ParameterError(f"mass must be non-negative and finite (kg), got {m!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -245,7 +256,12 @@ class _BilateralPlant:
         prescribed: PrescribedForces | None,
         safety: SafetyLimits,
     ) -> None:
-        self.dyn = ElasticJointDynamics(robot, joint, operator.mass if operator else 0.0)
+        self.dyn = ElasticJointDynamics(
+            robot,
+            joint,
+            operator.mass if operator else 0.0,
+            surface.mass if surface is not None else 0.0,
+        )
         self.n = robot.n
         self.loop, self.operator, self.surface = loop, operator, surface
         self.prescribed = prescribed or PrescribedForces()
@@ -258,6 +274,7 @@ class _BilateralPlant:
         self.handle0 = self.dyn.frame_position("operator").copy()
         self.tool0 = self.dyn.frame_position("end_effector").copy()
         self.weight = self.dyn.hand_weight()
+        self.environment_weight = self.dyn.environment_weight()
         self.regulators = loop.regulators()
         self.delay = DelayLine(loop.delay_samples, self.n)
         self.q_d = q0.copy()
@@ -305,10 +322,13 @@ class _BilateralPlant:
         self, ports: dict[str, NDArray], ddq: NDArray, q: NDArray, v: NDArray
     ) -> tuple[NDArray, NDArray]:
         """Sensor readings: F_o (the hand's push, inertia included) and F_e (N)."""
-        F_o = ports["hand"]
+        F_o, F_e = ports["hand"], -ports["contact"]
         if self.operator is not None and self.dyn.hand_mass > 0:
             F_o = F_o - self.dyn.hand_mass * self.dyn.frame_acceleration("operator", q, v, ddq)
-        return F_o, -ports["contact"]
+        if self.dyn.environment_mass > 0:
+            a_e = self.dyn.frame_acceleration("end_effector", q, v, ddq)
+            F_e = F_e + self.dyn.environment_mass * a_e
+        return F_o, F_e
 
     # -- HybridSystem ---------------------------------------------------------------------
     def activations(self, t: float, x: NDArray, hold: NDArray) -> NDArray:
@@ -325,7 +345,9 @@ class _BilateralPlant:
         n = self.n
         ports = self.ports(t, q, v, active)
         hand = ports["hand"] + (self.weight if self.operator is not None else 0.0)
-        tau_ext = ports["Jo"].T @ hand + ports["Je"].T @ ports["contact"]
+        tau_ext = ports["Jo"].T @ hand + ports["Je"].T @ (
+            ports["contact"] + self.environment_weight
+        )
         ddq, ddth = self.dyn.accelerations(q, v, th, om, tau_ext, hold[:n], hold[n:])
         out = np.empty(self.n_states)
         out[:n], out[n : 2 * n], out[2 * n : 3 * n], out[3 * n : 4 * n] = v, ddq, om, ddth
@@ -341,7 +363,7 @@ class _BilateralPlant:
         ports = self.ports(t, q, v, active)
         Jo, Je = ports["Jo"], ports["Je"]
         hand = ports["hand"] + (self.weight if self.operator is not None else 0.0)
-        tau_ext = Jo.T @ hand + Je.T @ ports["contact"]
+        tau_ext = Jo.T @ hand + Je.T @ (ports["contact"] + self.environment_weight)
         dtau_dq, dtau_dv = np.zeros((n, n)), np.zeros((n, n))
         dFo = np.zeros((3, 4 * n))  # ∂(hand force)/∂(q, v, θ, θ̇), Jacobians' own variation left out
         if self.operator is not None:
@@ -366,6 +388,8 @@ class _BilateralPlant:
         if self.filtered:
             if self.operator is not None and self.dyn.hand_mass > 0:
                 dFo = dFo - self.dyn.hand_mass * (Jo @ link)
+            if self.dyn.environment_mass > 0:
+                dFe = dFe + self.dyn.environment_mass * (Je @ link)
             A[4 * n : 4 * n + 3, : 4 * n] = self.wf * dFo
             A[4 * n + 3 :, : 4 * n] = self.wf * dFe
             A[4 * n :, 4 * n :] = -self.wf * np.eye(6)
@@ -380,7 +404,9 @@ class _BilateralPlant:
             active = self.activations(t, x, np.zeros(2 * n)) > 0
             ports = self.ports(t, q, v, active)
             hand = ports["hand"] + (self.weight if self.operator is not None else 0.0)
-            tau_ext = ports["Jo"].T @ hand + ports["Je"].T @ ports["contact"]
+            tau_ext = ports["Jo"].T @ hand + ports["Je"].T @ (
+                ports["contact"] + self.environment_weight
+            )
             theta_d, g_d = self.dyn.set_point(self.q_d)
             ddq, _ = self.dyn.accelerations(
                 q, v, x[2 * n : 3 * n], x[3 * n :], tau_ext, theta_d, g_d

@@ -80,6 +80,8 @@ KernelModel = namedtuple(
         "hand_stiffness",
         "handle0",
         "weight",
+        "environment_mass",
+        "environment_weight",
         "profile_times",
         "profile_values",
         "profile_smooth",
@@ -195,14 +197,16 @@ def _ports(m: KernelModel, t: float, kin, v: NDArray, active: NDArray):
 
 
 @numba.njit(**_JIT)
-def _external_torque(kin, hand: NDArray, contact: NDArray) -> NDArray:
-    """τ_ext = J_oᵀ F_hand + J_eᵀ F_contact (eq. 2.39)."""
+def _external_torque(kin, hand: NDArray, contact: NDArray, m: KernelModel) -> NDArray:
+    """τ_ext = J_oᵀ (F_hand + hand weight) + J_eᵀ (F_contact + environment weight)
+    (eq. 2.39)."""
     Jo, Je = kin[3], kin[4]
     n = Jo.shape[1]
     tau = np.zeros(n)
     for j in range(n):
         for r in range(3):
-            tau[j] += Jo[r, j] * hand[r] + Je[r, j] * contact[r]
+            tau[j] += Jo[r, j] * (hand[r] + m.weight[r])
+            tau[j] += Je[r, j] * (contact[r] + m.environment_weight[r])
     return tau
 
 
@@ -233,7 +237,7 @@ def _derivative(m: KernelModel, t: float, x: NDArray, kin, hold: NDArray, active
     q, v, th, om = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n : 4 * n]
     R, p, z = kin[0], kin[1], kin[2]
     _vo, _ve, hand, contact, _delta, _rate, _dk, _dc = _ports(m, t, kin, v, active)
-    tau = _external_torque(kin, hand + m.weight, contact)
+    tau = _external_torque(kin, hand, contact, m)
     spring = np.empty(n)
     for i in range(n):
         spring[i] = m.K[i] * (th[i] - q[i]) + m.D1[i] * (om[i] - v[i])
@@ -251,9 +255,14 @@ def _derivative(m: KernelModel, t: float, x: NDArray, kin, hold: NDArray, active
         F_o = hand - m.hand_mass * frame_acceleration(
             R, p, z, m.frame_joint[0], m.frame_offset[0], v, ddq
         )
+    F_e = -contact
+    if m.environment_mass > 0:
+        F_e = F_e + m.environment_mass * frame_acceleration(
+            R, p, z, m.frame_joint[1], m.frame_offset[1], v, ddq
+        )
     for r in range(3):
         out[4 * n + r] = m.wf * (F_o[r] - x[4 * n + r])
-        out[4 * n + 3 + r] = m.wf * (-contact[r] - x[4 * n + 3 + r])
+        out[4 * n + 3 + r] = m.wf * (F_e[r] - x[4 * n + 3 + r])
     return out
 
 
@@ -268,7 +277,7 @@ def jacobian(m: KernelModel, t: float, x: NDArray, hold: NDArray, active: NDArra
     Jo = np.ascontiguousarray(kin[3][:3])
     Je = np.ascontiguousarray(kin[4][:3])
     _vo, _ve, hand, contact, _delta, _rate, dk, dc = _ports(m, t, kin, v, active)
-    tau_ext = _external_torque(kin, hand + m.weight, contact)
+    tau_ext = _external_torque(kin, hand, contact, m)
     spring = m.K * (th - q) + m.D1 * (om - v)
     torque = spring + tau_ext
     M = mass_matrix(R, p, z, m.mass, m.com, m.inertia)
@@ -330,10 +339,12 @@ def jacobian(m: KernelModel, t: float, x: NDArray, hold: NDArray, active: NDArra
     if m.hand_mass > 0:
         dFo -= m.hand_mass * (Jo @ link)
     A[4 * n : 4 * n + 3, : 4 * n] = m.wf * dFo
+    if m.environment_mass > 0:
+        A[4 * n + 3 : 4 * n + 6, : 4 * n] = (m.wf * m.environment_mass) * (Je @ link)
     if dk != 0.0 or dc != 0.0:
         for j in range(n):
-            A[4 * n + 5, j] = m.wf * dk * Je[2, j]
-            A[4 * n + 5, n + j] = m.wf * dc * Je[2, j]
+            A[4 * n + 5, j] += m.wf * dk * Je[2, j]
+            A[4 * n + 5, n + j] += m.wf * dc * Je[2, j]
     for i in range(6):
         A[4 * n + i, 4 * n + i] = -m.wf
     return A
@@ -418,6 +429,27 @@ def _balanced(A: NDArray, scale: NDArray) -> tuple[NDArray, float]:
 
 
 # -- the run ----------------------------------------------------------------------------
+@numba.njit(**_JIT)
+def _step(x: NDArray, P: NDArray, f: NDArray) -> NDArray:
+    """x + P f."""
+    N = x.size
+    out = np.empty(N)
+    for i in range(N):
+        acc = 0.0
+        for j in range(N):
+            acc += P[i, j] * f[j]
+        out[i] = x[i] + acc
+    return out
+
+
+@numba.njit(**_JIT)
+def _finite(x: NDArray) -> bool:
+    for value in x:
+        if not np.isfinite(value):
+            return False
+    return True
+
+
 @numba.njit(**_JIT)
 def run(m: KernelModel, x0: NDArray, n_samples: int):
     """Simulate ``n_samples`` loop samples from ``x0`` (the loop of
@@ -505,7 +537,7 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
                 P_step = h
             f = _derivative(m, t + 0.5 * h, x, kin, hold, active)
             derivatives += 1
-            x1 = x + P @ f
+            x1 = _step(x, P, f)
             kin1 = _kinematics(m, x1[:n])
             tau = h
             if has_surface:
@@ -570,7 +602,7 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
                     active[0] = new_active
                     since = m.relinearize_every
             x, t, kin = x1, t + tau, kin1
-            if not np.all(np.isfinite(x)):
+            if not _finite(x):
                 return _result(
                     count,
                     times,
@@ -707,16 +739,36 @@ def _sample(m, x, kin, reg_state, buffer, head, q_d, pending):
     and ``buffer`` are advanced in place.
     """
     n = m.K.size
+    ns = reg_state.size
     u = np.empty(4)
     u[:3] = x[4 * n : 4 * n + 3]
     u[3] = -x[4 * n + 5]
-    velocity = m.reg_C @ reg_state + m.reg_D @ u
-    reg_state[:] = m.reg_A @ reg_state + m.reg_B @ u
+    twist = np.zeros(6)
+    for r in range(3):
+        for j in range(ns):
+            twist[r] += m.reg_C[r, j] * reg_state[j]
+        for j in range(4):
+            twist[r] += m.reg_D[r, j] * u[j]
+    advanced = np.zeros(ns)
+    for r in range(ns):
+        for j in range(ns):
+            advanced[r] += m.reg_A[r, j] * reg_state[j]
+        for j in range(4):
+            advanced[r] += m.reg_B[r, j] * u[j]
+    reg_state[:] = advanced
     q_d = q_d + m.sample_time * pending
     Jw = frame_jacobian(kin[0], kin[1], kin[2], m.frame_joint[2], m.frame_offset[2])
-    twist = np.zeros(6)
-    twist[:3] = velocity
-    qdot_d = Jw.T @ np.linalg.solve(Jw @ Jw.T, twist)
+    JJ = np.zeros((6, 6))
+    for r in range(6):
+        for c in range(r + 1):
+            for j in range(n):
+                JJ[r, c] += Jw[r, j] * Jw[c, j]
+            JJ[c, r] = JJ[r, c]
+    y = _cholesky_solve(JJ, twist)
+    qdot_d = np.zeros(n)
+    for j in range(n):
+        for r in range(6):
+            qdot_d[j] += Jw[r, j] * y[r]
     # delay line of m.delay samples: a ring buffer of d + 1 slots
     d = m.delay
     buffer[head] = qdot_d
@@ -823,6 +875,8 @@ def kernel_model(plant: object, settings: object) -> KernelModel:
         hand_stiffness=float(hand[1]),
         handle0=f64(plant.handle0),
         weight=f64(weight),
+        environment_mass=float(dyn.environment_mass),
+        environment_weight=f64(plant.environment_weight),
         profile_times=times,
         profile_values=values,
         profile_smooth=smooth,

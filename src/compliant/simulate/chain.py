@@ -137,32 +137,6 @@ class SerialChain:
 
 
 @numba.njit(**_JIT)
-def _cross_into(a: NDArray, b: NDArray, out: NDArray) -> None:
-    x = a[1] * b[2] - a[2] * b[1]
-    y = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    out[0], out[1] = x, y
-
-
-@numba.njit(**_JIT)
-def _matvec_into(A: NDArray, b: NDArray, out: NDArray) -> None:
-    for r in range(3):
-        out[r] = A[r, 0] * b[0] + A[r, 1] * b[1] + A[r, 2] * b[2]
-
-
-@numba.njit(**_JIT)
-def _point_acceleration(acc: NDArray, w: NDArray, dw: NDArray, r: NDArray, out: NDArray) -> None:
-    """out = acc + ẇ × r + w × (w × r) (out may alias acc)."""
-    wr0 = w[1] * r[2] - w[2] * r[1]
-    wr1 = w[2] * r[0] - w[0] * r[2]
-    wr2 = w[0] * r[1] - w[1] * r[0]
-    o0 = acc[0] + dw[1] * r[2] - dw[2] * r[1] + w[1] * wr2 - w[2] * wr1
-    o1 = acc[1] + dw[2] * r[0] - dw[0] * r[2] + w[2] * wr0 - w[0] * wr2
-    o2 = acc[2] + dw[0] * r[1] - dw[1] * r[0] + w[0] * wr1 - w[1] * wr0
-    out[0], out[1], out[2] = o0, o1, o2
-
-
-@numba.njit(**_JIT)
 def kinematics(
     rotation: NDArray, translation: NDArray, axis: NDArray, q: NDArray
 ) -> tuple[NDArray, NDArray, NDArray]:
@@ -172,19 +146,24 @@ def kinematics(
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
     z = np.empty((n, 3))
-    Rprev = np.eye(3)
-    pprev = np.zeros(3)
     Rj = np.empty((3, 3))
     for i in range(n):
-        for r in range(3):
-            p[i, r] = pprev[r]
-            for c in range(3):
-                p[i, r] += Rprev[r, c] * translation[i, c]
-                Rj[r, c] = (
-                    Rprev[r, 0] * rotation[i, 0, c]
-                    + Rprev[r, 1] * rotation[i, 1, c]
-                    + Rprev[r, 2] * rotation[i, 2, c]
-                )
+        if i == 0:
+            for r in range(3):
+                p[0, r] = translation[0, r]
+                for c in range(3):
+                    Rj[r, c] = rotation[0, r, c]
+        else:
+            Rprev = R[i - 1]
+            for r in range(3):
+                p[i, r] = p[i - 1, r]
+                for c in range(3):
+                    p[i, r] += Rprev[r, c] * translation[i, c]
+                    Rj[r, c] = (
+                        Rprev[r, 0] * rotation[i, 0, c]
+                        + Rprev[r, 1] * rotation[i, 1, c]
+                        + Rprev[r, 2] * rotation[i, 2, c]
+                    )
         # Rot(a, φ) by Rodrigues' formula
         cs, sn = np.cos(q[i]), np.sin(q[i])
         x, y, w = axis[i, 0], axis[i, 1], axis[i, 2]
@@ -197,20 +176,105 @@ def kinematics(
             R[i, r, 1] = Rj[r, 0] * E01 + Rj[r, 1] * E11 + Rj[r, 2] * E21
             R[i, r, 2] = Rj[r, 0] * E02 + Rj[r, 1] * E12 + Rj[r, 2] * E22
             z[i, r] = Rj[r, 0] * axis[i, 0] + Rj[r, 1] * axis[i, 1] + Rj[r, 2] * axis[i, 2]
-        Rprev = R[i]
-        pprev = p[i]
     return R, p, z
 
 
 @numba.njit(**_JIT)
-def _world_inertia(R: NDArray, inertia: NDArray, out: NDArray) -> None:
-    """out = R I Rᵀ."""
-    for r in range(3):
-        t0 = R[r, 0] * inertia[0, 0] + R[r, 1] * inertia[1, 0] + R[r, 2] * inertia[2, 0]
-        t1 = R[r, 0] * inertia[0, 1] + R[r, 1] * inertia[1, 1] + R[r, 2] * inertia[2, 1]
-        t2 = R[r, 0] * inertia[0, 2] + R[r, 1] * inertia[1, 2] + R[r, 2] * inertia[2, 2]
-        for c in range(3):
-            out[r, c] = t0 * R[c, 0] + t1 * R[c, 1] + t2 * R[c, 2]
+def body_frames(R: NDArray, p: NDArray, com: NDArray, inertia: NDArray) -> tuple[NDArray, NDArray]:
+    """World centres of mass c_b = p_b + R_b com_b (m) and inertias R_b I_b R_bᵀ (kg·m²)."""
+    n = R.shape[0]
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    for b in range(n):
+        for r in range(3):
+            c[b, r] = (
+                p[b, r] + R[b, r, 0] * com[b, 0] + R[b, r, 1] * com[b, 1] + R[b, r, 2] * com[b, 2]
+            )
+            t0 = (
+                R[b, r, 0] * inertia[b, 0, 0]
+                + R[b, r, 1] * inertia[b, 1, 0]
+                + R[b, r, 2] * inertia[b, 2, 0]
+            )
+            t1 = (
+                R[b, r, 0] * inertia[b, 0, 1]
+                + R[b, r, 1] * inertia[b, 1, 1]
+                + R[b, r, 2] * inertia[b, 2, 1]
+            )
+            t2 = (
+                R[b, r, 0] * inertia[b, 0, 2]
+                + R[b, r, 1] * inertia[b, 1, 2]
+                + R[b, r, 2] * inertia[b, 2, 2]
+            )
+            for k in range(3):
+                Iw[b, r, k] = t0 * R[b, k, 0] + t1 * R[b, k, 1] + t2 * R[b, k, 2]
+    return c, Iw
+
+
+@numba.njit(**_JIT)
+def rnea_bodies(
+    p: NDArray,
+    z: NDArray,
+    c: NDArray,
+    Iw: NDArray,
+    mass: NDArray,
+    base_acceleration: NDArray,
+    v: NDArray,
+    a: NDArray,
+) -> NDArray:
+    """Newton–Euler torques from the world body quantities of :func:`body_frames`."""
+    n = v.size
+    w0 = w1 = w2 = 0.0
+    d0 = d1 = d2 = 0.0
+    a0, a1, a2 = base_acceleration[0], base_acceleration[1], base_acceleration[2]
+    forces = np.empty((n, 3))
+    moments = np.empty((n, 3))
+    for i in range(n):
+        if i > 0:  # acceleration of joint origin i, fixed in body i − 1
+            r0, r1, r2 = p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1], p[i, 2] - p[i - 1, 2]
+            x0, x1, x2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+            a0 += d1 * r2 - d2 * r1 + w1 * x2 - w2 * x1
+            a1 += d2 * r0 - d0 * r2 + w2 * x0 - w0 * x2
+            a2 += d0 * r1 - d1 * r0 + w0 * x1 - w1 * x0
+        z0, z1, z2 = z[i, 0], z[i, 1], z[i, 2]
+        d0 += z0 * a[i] + (w1 * z2 - w2 * z1) * v[i]
+        d1 += z1 * a[i] + (w2 * z0 - w0 * z2) * v[i]
+        d2 += z2 * a[i] + (w0 * z1 - w1 * z0) * v[i]
+        w0 += z0 * v[i]
+        w1 += z1 * v[i]
+        w2 += z2 * v[i]
+        r0, r1, r2 = c[i, 0] - p[i, 0], c[i, 1] - p[i, 1], c[i, 2] - p[i, 2]
+        x0, x1, x2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+        F0 = mass[i] * (a0 + d1 * r2 - d2 * r1 + w1 * x2 - w2 * x1)
+        F1 = mass[i] * (a1 + d2 * r0 - d0 * r2 + w2 * x0 - w0 * x2)
+        F2 = mass[i] * (a2 + d0 * r1 - d1 * r0 + w0 * x1 - w1 * x0)
+        Ib = Iw[i]
+        h0 = Ib[0, 0] * w0 + Ib[0, 1] * w1 + Ib[0, 2] * w2
+        h1 = Ib[1, 0] * w0 + Ib[1, 1] * w1 + Ib[1, 2] * w2
+        h2 = Ib[2, 0] * w0 + Ib[2, 1] * w1 + Ib[2, 2] * w2
+        forces[i, 0], forces[i, 1], forces[i, 2] = F0, F1, F2
+        moments[i, 0] = Ib[0, 0] * d0 + Ib[0, 1] * d1 + Ib[0, 2] * d2 + w1 * h2 - w2 * h1
+        moments[i, 1] = Ib[1, 0] * d0 + Ib[1, 1] * d1 + Ib[1, 2] * d2 + w2 * h0 - w0 * h2
+        moments[i, 2] = Ib[2, 0] * d0 + Ib[2, 1] * d1 + Ib[2, 2] * d2 + w0 * h1 - w1 * h0
+        moments[i, 0] += r1 * F2 - r2 * F1
+        moments[i, 1] += r2 * F0 - r0 * F2
+        moments[i, 2] += r0 * F1 - r1 * F0
+    tau = np.empty(n)
+    f0 = f1 = f2 = 0.0
+    m0 = m1 = m2 = 0.0
+    for i in range(n - 1, -1, -1):
+        if i < n - 1:
+            r0, r1, r2 = p[i + 1, 0] - p[i, 0], p[i + 1, 1] - p[i, 1], p[i + 1, 2] - p[i, 2]
+            m0 += r1 * f2 - r2 * f1
+            m1 += r2 * f0 - r0 * f2
+            m2 += r0 * f1 - r1 * f0
+        f0 += forces[i, 0]
+        f1 += forces[i, 1]
+        f2 += forces[i, 2]
+        m0 += moments[i, 0]
+        m1 += moments[i, 1]
+        m2 += moments[i, 2]
+        tau[i] = z[i, 0] * m0 + z[i, 1] * m1 + z[i, 2] * m2
+    return tau
 
 
 @numba.njit(**_JIT)
@@ -227,80 +291,27 @@ def rnea(
 ) -> NDArray:
     """Joint torques τ = M(q) a + D₂(q, v) v + (gravity) by Newton–Euler, at the kinematics
     (R, p, z) of :func:`kinematics`; ``base_acceleration`` is −g (zeros without gravity)."""
-    n = v.size
-    w = np.zeros(3)
-    dw = np.zeros(3)
-    acc = base_acceleration.copy()  # linear acceleration of the current joint origin
-    forces = np.empty((n, 3))
-    moments = np.empty((n, 3))
-    r = np.empty(3)
-    rc = np.empty(3)
-    ac = np.empty(3)
-    t1 = np.empty(3)
-    t2 = np.empty(3)
-    Iw = np.empty((3, 3))
-    for i in range(n):
-        if i > 0:
-            for k in range(3):
-                r[k] = p[i, k] - p[i - 1, k]
-            _point_acceleration(acc, w, dw, r, acc)
-        _cross_into(w, z[i], t1)
-        for k in range(3):
-            dw[k] += z[i, k] * a[i] + t1[k] * v[i]
-            w[k] += z[i, k] * v[i]
-        _matvec_into(R[i], com[i], rc)
-        _point_acceleration(acc, w, dw, rc, ac)
-        _world_inertia(R[i], inertia[i], Iw)
-        for k in range(3):
-            forces[i, k] = mass[i] * ac[k]
-        _matvec_into(Iw, w, t1)
-        _cross_into(w, t1, t2)
-        _matvec_into(Iw, dw, t1)
-        for k in range(3):
-            moments[i, k] = t1[k] + t2[k]
-        _cross_into(rc, forces[i], t1)
-        for k in range(3):
-            moments[i, k] += t1[k]
-    tau = np.empty(n)
-    f = np.zeros(3)
-    m = np.zeros(3)
-    for i in range(n - 1, -1, -1):
-        if i < n - 1:
-            for k in range(3):
-                r[k] = p[i + 1, k] - p[i, k]
-            _cross_into(r, f, t1)
-            for k in range(3):
-                m[k] += t1[k]
-        for k in range(3):
-            f[k] += forces[i, k]
-            m[k] += moments[i, k]
-        tau[i] = z[i, 0] * m[0] + z[i, 1] * m[1] + z[i, 2] * m[2]
-    return tau
+    c, Iw = body_frames(R, p, com, inertia)
+    return rnea_bodies(p, z, c, Iw, mass, base_acceleration, v, a)
 
 
 @numba.njit(**_JIT)
-def mass_matrix(
-    R: NDArray, p: NDArray, z: NDArray, mass: NDArray, com: NDArray, inertia: NDArray
-) -> NDArray:
+def mass_matrix_bodies(p: NDArray, z: NDArray, c: NDArray, Iw: NDArray, mass: NDArray) -> NDArray:
     """M(q) = Σ_b m_b J_b,vᵀ J_b,v + J_b,ωᵀ I_b J_b,ω, shape (n, n), with J_b,v and J_b,ω the
     Jacobians of body b's centre of mass (columns z_k × (c_b − p_k) and z_k, k ≤ b)."""
     n = mass.size
     M = np.zeros((n, n))
-    c = np.empty(3)
     Jv = np.empty((n, 3))
-    Iw = np.empty((3, 3))
     Iz = np.empty((n, 3))
-    r = np.empty(3)
     for b in range(n):
-        _matvec_into(R[b], com[b], c)
-        for k in range(3):
-            c[k] += p[b, k]
-        _world_inertia(R[b], inertia[b], Iw)
+        Ib = Iw[b]
         for j in range(b + 1):
-            for k in range(3):
-                r[k] = c[k] - p[j, k]
-            _cross_into(z[j], r, Jv[j])
-            _matvec_into(Iw, z[j], Iz[j])
+            r0, r1, r2 = c[b, 0] - p[j, 0], c[b, 1] - p[j, 1], c[b, 2] - p[j, 2]
+            z0, z1, z2 = z[j, 0], z[j, 1], z[j, 2]
+            Jv[j, 0], Jv[j, 1], Jv[j, 2] = z1 * r2 - z2 * r1, z2 * r0 - z0 * r2, z0 * r1 - z1 * r0
+            Iz[j, 0] = Ib[0, 0] * z0 + Ib[0, 1] * z1 + Ib[0, 2] * z2
+            Iz[j, 1] = Ib[1, 0] * z0 + Ib[1, 1] * z1 + Ib[1, 2] * z2
+            Iz[j, 2] = Ib[2, 0] * z0 + Ib[2, 1] * z1 + Ib[2, 2] * z2
         for j in range(b + 1):
             for k in range(j + 1):
                 value = mass[b] * (Jv[j, 0] * Jv[k, 0] + Jv[j, 1] * Jv[k, 1] + Jv[j, 2] * Jv[k, 2])
@@ -310,6 +321,15 @@ def mass_matrix(
         for k in range(j + 1, n):
             M[j, k] = M[k, j]
     return M
+
+
+@numba.njit(**_JIT)
+def mass_matrix(
+    R: NDArray, p: NDArray, z: NDArray, mass: NDArray, com: NDArray, inertia: NDArray
+) -> NDArray:
+    """M(q), shape (n, n), at the kinematics of :func:`kinematics`."""
+    c, Iw = body_frames(R, p, com, inertia)
+    return mass_matrix_bodies(p, z, c, Iw, mass)
 
 
 @numba.njit(**_JIT)
@@ -355,8 +375,9 @@ def forward_dynamics(
     tau: NDArray,
 ) -> tuple[NDArray, NDArray]:
     """(q̈, M) with M q̈ = τ − D₂(q, v) v − g(q)."""
-    M = mass_matrix(R, p, z, mass, com, inertia)
-    h = rnea(R, p, z, mass, com, inertia, -gravity, v, np.zeros(v.size))
+    c, Iw = body_frames(R, p, com, inertia)
+    M = mass_matrix_bodies(p, z, c, Iw, mass)
+    h = rnea_bodies(p, z, c, Iw, mass, -gravity, v, np.zeros(v.size))
     return _cholesky_solve(M, tau - h), M
 
 
@@ -364,9 +385,9 @@ def forward_dynamics(
 def frame_position(R: NDArray, p: NDArray, joint: int, offset: NDArray) -> NDArray:
     """World position of a point fixed at ``offset`` in the frame of ``joint`` (m)."""
     out = np.empty(3)
-    _matvec_into(R[joint], offset, out)
-    for k in range(3):
-        out[k] += p[joint, k]
+    for r in range(3):
+        out[r] = p[joint, r] + R[joint, r, 0] * offset[0] + R[joint, r, 1] * offset[1]
+        out[r] += R[joint, r, 2] * offset[2]
     return out
 
 
@@ -375,16 +396,15 @@ def frame_jacobian(R: NDArray, p: NDArray, z: NDArray, joint: int, offset: NDArr
     """6 × n Jacobian (linear; angular) of that point, world axes at the point."""
     n = z.shape[0]
     J = np.zeros((6, n))
-    point = frame_position(R, p, joint, offset)
-    r = np.empty(3)
-    lin = np.empty(3)
+    Rf = R[joint]
+    x0 = p[joint, 0] + Rf[0, 0] * offset[0] + Rf[0, 1] * offset[1] + Rf[0, 2] * offset[2]
+    x1 = p[joint, 1] + Rf[1, 0] * offset[0] + Rf[1, 1] * offset[1] + Rf[1, 2] * offset[2]
+    x2 = p[joint, 2] + Rf[2, 0] * offset[0] + Rf[2, 1] * offset[1] + Rf[2, 2] * offset[2]
     for k in range(joint + 1):
-        for c in range(3):
-            r[c] = point[c] - p[k, c]
-        _cross_into(z[k], r, lin)
-        for c in range(3):
-            J[c, k] = lin[c]
-            J[3 + c, k] = z[k, c]
+        r0, r1, r2 = x0 - p[k, 0], x1 - p[k, 1], x2 - p[k, 2]
+        z0, z1, z2 = z[k, 0], z[k, 1], z[k, 2]
+        J[0, k], J[1, k], J[2, k] = z1 * r2 - z2 * r1, z2 * r0 - z0 * r2, z0 * r1 - z1 * r0
+        J[3, k], J[4, k], J[5, k] = z0, z1, z2
     return J
 
 
@@ -394,20 +414,32 @@ def frame_acceleration(
 ) -> NDArray:
     """Classical linear acceleration d²x/dt² of that point (m/s²) for velocities v and
     accelerations a."""
-    w = np.zeros(3)
-    dw = np.zeros(3)
-    acc = np.zeros(3)
-    r = np.empty(3)
-    t1 = np.empty(3)
-    for i in range(joint + 1):
+    w0 = w1 = w2 = 0.0
+    d0 = d1 = d2 = 0.0
+    a0 = a1 = a2 = 0.0
+    for i in range(joint + 2):
+        if i <= joint and i == 0:
+            pass
+        elif i <= joint:
+            r0, r1, r2 = p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1], p[i, 2] - p[i - 1, 2]
+        else:  # the point itself, fixed in body ``joint``
+            Rf = R[joint]
+            r0 = Rf[0, 0] * offset[0] + Rf[0, 1] * offset[1] + Rf[0, 2] * offset[2]
+            r1 = Rf[1, 0] * offset[0] + Rf[1, 1] * offset[1] + Rf[1, 2] * offset[2]
+            r2 = Rf[2, 0] * offset[0] + Rf[2, 1] * offset[1] + Rf[2, 2] * offset[2]
         if i > 0:
-            for k in range(3):
-                r[k] = p[i, k] - p[i - 1, k]
-            _point_acceleration(acc, w, dw, r, acc)
-        _cross_into(w, z[i], t1)
-        for k in range(3):
-            dw[k] += z[i, k] * a[i] + t1[k] * v[i]
-            w[k] += z[i, k] * v[i]
-    _matvec_into(R[joint], offset, r)
-    _point_acceleration(acc, w, dw, r, acc)
-    return acc
+            x0, x1, x2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+            a0 += d1 * r2 - d2 * r1 + w1 * x2 - w2 * x1
+            a1 += d2 * r0 - d0 * r2 + w2 * x0 - w0 * x2
+            a2 += d0 * r1 - d1 * r0 + w0 * x1 - w1 * x0
+        if i <= joint:
+            z0, z1, z2 = z[i, 0], z[i, 1], z[i, 2]
+            d0 += z0 * a[i] + (w1 * z2 - w2 * z1) * v[i]
+            d1 += z1 * a[i] + (w2 * z0 - w0 * z2) * v[i]
+            d2 += z2 * a[i] + (w0 * z1 - w1 * z0) * v[i]
+            w0 += z0 * v[i]
+            w1 += z1 * v[i]
+            w2 += z2 * v[i]
+    out = np.empty(3)
+    out[0], out[1], out[2] = a0, a1, a2
+    return out

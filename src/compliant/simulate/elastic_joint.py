@@ -114,6 +114,10 @@ class ElasticJointDynamics:
         :class:`~compliant.simulate.operator.Operator`), ≥ 0. It adds inertia only: its
         weight is carried by the operator, so gravity on it is cancelled by an equal upward
         force at the frame (:meth:`hand_weight`).
+    environment_mass : float
+        A point mass (kg) attached at the end-effector frame, ≥ 0: the body of an
+        environment Z_e = m_e s + c_e + k_e/s (§2.4.1) that moves with the tool, its weight
+        carried by the environment (:meth:`environment_weight`).
 
     Attributes
     ----------
@@ -124,10 +128,15 @@ class ElasticJointDynamics:
     """
 
     def __init__(
-        self, robot: ElasticJointRobot, options: JointOptions, hand_mass: float = 0.0
+        self,
+        robot: ElasticJointRobot,
+        options: JointOptions,
+        hand_mass: float = 0.0,
+        environment_mass: float = 0.0,
     ) -> None:
-        if not (np.isfinite(hand_mass) and hand_mass >= 0):
-            raise ParameterError(f"hand_mass must be non-negative (kg), got {hand_mass!r}")
+        for name, value in (("hand_mass", hand_mass), ("environment_mass", environment_mass)):
+            if not (np.isfinite(value) and value >= 0):
+                raise ParameterError(f"{name} must be non-negative (kg), got {value!r}")
         self.robot, self.options, self.n = robot, options, robot.n
         self.model = pin.Model(robot.model)
         self.gravity_model = pin.Model(robot.model)
@@ -139,13 +148,15 @@ class ElasticJointDynamics:
             for port in ("operator", "end_effector", "wrist_center")
         }
         self.hand_mass = float(hand_mass)
-        if hand_mass > 0:
-            frame = self.model.frames[self.frames["operator"]]
-            self.model.appendBodyToJoint(
-                frame.parentJoint,
-                pin.Inertia(hand_mass, np.zeros(3), np.zeros((3, 3))),
-                frame.placement,
-            )
+        self.environment_mass = float(environment_mass)
+        for port, mass in (("operator", hand_mass), ("end_effector", environment_mass)):
+            if mass > 0:
+                frame = self.model.frames[self.frames[port]]
+                self.model.appendBodyToJoint(
+                    frame.parentJoint,
+                    pin.Inertia(mass, np.zeros(3), np.zeros((3, 3))),
+                    frame.placement,
+                )
         self.data = self.model.createData()
         self.gravity_data = self.gravity_model.createData()
         self._kinematics_q: NDArray | None = None
@@ -193,6 +204,11 @@ class ElasticJointDynamics:
     def hand_weight(self) -> NDArray:
         """Upward force at the operator frame that carries the hand's weight (N), (3,)."""
         return -self.hand_mass * np.array(self.model.gravity.linear)
+
+    def environment_weight(self) -> NDArray:
+        """Upward force at the end-effector frame that carries the environment mass's
+        weight (N), (3,)."""
+        return -self.environment_mass * np.array(self.model.gravity.linear)
 
     # -- control -------------------------------------------------------------------------
     def set_point(self, q_d: NDArray) -> tuple[NDArray, NDArray]:

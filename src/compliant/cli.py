@@ -180,6 +180,19 @@ def _parser() -> argparse.ArgumentParser:
         "--surface", default="rubber", help="spring, rubber or aluminium; default: rubber"
     )
     impact.add_argument("--duration", type=float, default=3.0, help="simulated time (s)")
+    carlo = sub_sim.add_parser(
+        "montecarlo",
+        help="KUKA impact runs for operators and environments drawn from the certificate's boxes",
+    )
+    carlo.add_argument("--gain", type=float, default=0.017, help="β_o/c_v (m/(N·s))")
+    carlo.add_argument(
+        "--samples", type=int, default=1000, help="uniform samples of the boxes; default: 1000"
+    )
+    carlo.add_argument("--seed", type=int, default=0, help="seed of the sampling; default: 0")
+    carlo.add_argument(
+        "--no-vertices", action="store_true", help="leave out the 64 vertices of the boxes"
+    )
+    carlo.add_argument("--workers", type=int, default=2, help="simulation threads; default: 2")
     report = sub.add_parser(
         "report", help="write one self-contained HTML report of the results in a directory"
     )
@@ -362,6 +375,18 @@ def _simulate(args: argparse.Namespace) -> None:
         from compliant.simulate import write_simulation_report
 
         print(write_simulation_report(args.out / "simulation", progress=sys.stderr))
+        return
+    if args.scenario == "montecarlo":
+        from compliant.simulate.montecarlo import monte_carlo
+
+        result = monte_carlo(
+            args.gain,
+            args.samples,
+            seed=args.seed,
+            vertices=not args.no_vertices,
+            workers=args.workers,
+        )
+        print(result.summary())
         return
     from compliant.simulate import classify, impact_test
     from compliant.simulate.impacts import RULE, SURFACES

@@ -425,6 +425,7 @@ def impact_test(
     joint: JointOptions | None = None,
     duration: float = 3.0,
     substeps: int = 2,
+    environment_mass: float = 0.0,
 ) -> BilateralRun:
     """One run of Fig. 2.15: the operator's push amplified five times onto a surface.
 
@@ -448,6 +449,9 @@ def impact_test(
     substeps : int
         Integration steps per 1 ms sample; the Jacobian is refreshed every
         :data:`RELINEARIZE_SAMPLES` samples and at every contact event.
+    environment_mass : float
+        Mass of the environment's body at the tool (kg, :class:`~compliant.simulate.Surface`),
+        0 for the massless surfaces of Fig. 2.15.
 
     Returns
     -------
@@ -468,7 +472,7 @@ def impact_test(
         loop,
         duration=duration,
         operator=firm_operator() if operator is None else operator,
-        surface=Surface(law=law, height=float(tool[2]) - GAP),
+        surface=Surface(law=law, height=float(tool[2]) - GAP, mass=environment_mass),
         joint=joint,
         substeps=substeps,
         relinearize_every=RELINEARIZE_SAMPLES * substeps,

@@ -1,10 +1,16 @@
 """Real-time ratios of the time-domain simulations (simulated time / wall-clock time).
 
 Targets: the KUKA LWR 4+ impact run (3 s simulated, 1 kHz loop, 2 steps per sample) at least
-as fast as real time; the seed-001 scenarios (tethered vehicle, one-axis table) at least
-100 times faster than real time. Each simulation is timed on its own (the controller designs
-are made beforehand and not counted), best of ``REPEAT`` runs; the machine's load average is
-printed with the ratios, since other work on the machine slows every run.
+50 times faster than real time; the seed-001 scenarios (tethered vehicle, one-axis table) at
+least 100 times. Each simulation is timed on its own (the controller designs are made
+beforehand and not counted), best of ``REPEAT`` runs; the machine's load average is printed
+with the ratios, since other work on the machine slows every run.
+
+Then the accuracy of the impact run's Jacobian refresh (every
+:data:`~compliant.simulate.impacts.RELINEARIZE_SAMPLES` samples) against refreshing every
+sample and against halving the step, and the wall-clock time of a Monte Carlo of 1,000 KUKA
+impact runs (:func:`~compliant.simulate.montecarlo.monte_carlo`, 1,000 uniform samples of
+the boxes at β_o/c_v = 0.017, vertices left out; target: under 5 minutes on 2 workers).
 
 Run: ``.venv/bin/python bench/bench_simulate.py`` (or ``make bench``).
 """
@@ -17,16 +23,24 @@ from collections.abc import Callable
 
 import numpy as np
 
+from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
 from compliant.simulate import (
+    SURFACES,
+    AdmittanceLoop,
     Profile,
+    Surface,
     TetheredVehicle,
     design_table_impedance,
     design_vehicle_impedance,
     design_vehicle_positioning,
+    firm_operator,
     impact_test,
+    simulate_bilateral,
     simulate_table,
     simulate_tethered_vehicle,
 )
+from compliant.simulate.impacts import GAP, RELINEARIZE_SAMPLES, TIME_CONSTANT
+from compliant.simulate.montecarlo import monte_carlo
 from compliant.simulate.table import OneAxisTable
 from compliant.simulate.units import FOOT, INCH
 from compliant.simulate.vehicle import LBF_PER_FT, POUND_FORCE
@@ -49,7 +63,7 @@ def main() -> None:
     cases: list[tuple[str, float, Callable[[], object], float]] = []
     for surface in ("spring", "rubber", "aluminium"):
         cases.append(
-            (f"KUKA impact, 0.017 on {surface}", 3.0, lambda s=surface: impact_test(0.017, s), 1.0)
+            (f"KUKA impact, 0.017 on {surface}", 3.0, lambda s=surface: impact_test(0.017, s), 50.0)
         )
 
     vehicle = TetheredVehicle.recon()
@@ -121,6 +135,46 @@ def main() -> None:
         ratio = simulated / wall
         flag = "ok" if ratio >= target else "BELOW"
         print(f"{name:45s} {simulated:13.1f} {wall:9.3f} {ratio:8.1f} {target:6.0f}x {flag}")
+    refresh_accuracy()
+    monte_carlo_time()
+
+
+def refresh_accuracy() -> None:
+    """Largest contact-force change of the impact runs when the Jacobian is refreshed every
+    sample, and when the step is halved, relative to the peak contact force."""
+    robot = kuka_lwr4()
+    q0 = KUKA_LWR4_POSES["stiff"]
+    tool = robot.frame_position(q0, robot.frames.end_effector)
+    print(f"Jacobian refresh every {RELINEARIZE_SAMPLES} samples, max |dF_c| / peak F_c:")
+    for gain, surface in ((0.017, "rubber"), (0.0115, "aluminium"), (0.017, "spring")):
+        base = impact_test(gain, surface).data.contact_force.values
+        every = simulate_bilateral(
+            robot,
+            q0,
+            AdmittanceLoop.amplification(gain, TIME_CONSTANT),
+            duration=3.0,
+            operator=firm_operator(),
+            surface=Surface(law=SURFACES[surface][0], height=float(tool[2]) - GAP),
+            substeps=2,
+            relinearize_every=2,
+        ).data.contact_force.values
+        halved = impact_test(gain, surface, substeps=4).data.contact_force.values
+        peak = np.abs(base).max()
+        d_every, d_halved = (np.abs(other - base).max() / peak for other in (every, halved))
+        print(
+            f"  {gain:g} on {surface:9s}: refresh every sample {d_every:.2e}, "
+            f"halved step {d_halved:.2e}"
+        )
+
+
+def monte_carlo_time() -> None:
+    """Wall-clock time of 1,000 KUKA impact runs of the Monte Carlo (s)."""
+    t0 = time.perf_counter()
+    result = monte_carlo(0.017, 1000, vertices=False, workers=2)
+    wall = time.perf_counter() - t0
+    flag = "ok" if wall < 300.0 else "ABOVE"
+    print(f"Monte Carlo, 1000 KUKA impact runs on 2 workers: {wall:.1f} s (target 300 s) {flag}")
+    print(result.summary())
 
 
 if __name__ == "__main__":

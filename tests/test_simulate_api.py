@@ -8,10 +8,16 @@ import compliant.simulate as simulate
 def test_report_writes_figures_and_table(tmp_path):
     stream = io.StringIO()
     path = simulate.write_simulation_report(
-        tmp_path, gains=(0.017,), surfaces=("rubber",), ablations=False, progress=stream
+        tmp_path,
+        gains=(0.017,),
+        surfaces=("rubber",),
+        ablations=False,
+        progress=stream,
+        monte_carlo_samples=0,
+        monte_carlo_gains=(0.033,),
     )
     lines = stream.getvalue().splitlines()
-    assert len(lines) == 12 and lines[-1].startswith("simulation: 6/6 one-axis table")
+    assert len(lines) == 14 and lines[-1].startswith("simulation: 7/7 Monte Carlo")
     assert "done in" in lines[1] and "elapsed" in lines[-1]
     text = path.read_text(encoding="utf-8")
     assert "| 0.017 | rubber | settled |" in text
@@ -20,6 +26,9 @@ def test_report_writes_figures_and_table(tmp_path):
     assert "Largest stable contact stiffness of the sampled loop: 111.2 lbf/in" in text
     assert "the z-plane limit lies\ninside\nthat bracket" in text
     assert "| 0 | up to 57 |" in text and "| 200 | none |" in text
+    # the reported destabilizing pair of 0.033 diverges; the vertices are all counted
+    assert "| destabilizing | 1 | 0 | 0 | 1 | 0 |" in text
+    assert "| vertex | 64 |" in text
     for name in (
         "fig_2_15_impacts.png",
         "fig_2_16_pull_off.png",

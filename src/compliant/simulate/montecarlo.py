@@ -124,7 +124,10 @@ class MonteCarloResult:
         )
         extra = [
             name
-            for kind, name in (("vertex", "the 64 vertices"), ("destabilizing", "the reported pair"))
+            for kind, name in (
+                ("vertex", "the 64 vertices"),
+                ("destabilizing", "the reported pair"),
+            )
             if self._has(kind)
         ]
         lines = [

@@ -31,6 +31,7 @@ from compliant.simulate.impacts import (
     pull_off,
     pull_off_ablation,
 )
+from compliant.simulate.montecarlo import MonteCarloResult, monte_carlo
 from compliant.simulate.table import (
     LBF_PER_IN,
     OneAxisTable,
@@ -214,6 +215,12 @@ def damping_table(
     return "\n".join(lines)
 
 
+#: Uniform samples per gain of the report's Monte Carlo (the 64 vertices come on top).
+MONTE_CARLO_SAMPLES = 100
+#: Gains of the report's Monte Carlo: the certified optimum and the uncertified high gain.
+MONTE_CARLO_GAINS = (0.017, 0.033)
+
+
 def write_simulation_report(
     out: str | Path,
     *,
@@ -221,6 +228,8 @@ def write_simulation_report(
     surfaces: tuple[str, ...] = tuple(SURFACES),
     ablations: bool = True,
     progress: TextIO | None = None,
+    monte_carlo_samples: int = MONTE_CARLO_SAMPLES,
+    monte_carlo_gains: tuple[float, ...] = MONTE_CARLO_GAINS,
 ) -> Path:
     """Run every scenario and write its figures and ``summary.md`` into ``out``.
 
@@ -241,6 +250,11 @@ def write_simulation_report(
         (:func:`~compliant.simulate.vehicle.limit_cycle_ablation`).
     progress : text stream, optional
         Where the scenarios are announced as they run (none by default).
+    monte_carlo_samples : int
+        Uniform samples per gain of the Monte Carlo section
+        (:func:`~compliant.simulate.montecarlo.monte_carlo`), ≥ 0.
+    monte_carlo_gains : tuple of float
+        β_o/c_v of the Monte Carlo section (m/(N·s)).
 
     Returns
     -------
@@ -260,7 +274,7 @@ def write_simulation_report(
     directory = Path(out)
     directory.mkdir(parents=True, exist_ok=True)
     clock = time.perf_counter()
-    stages = Stages("simulation", 9 if ablations else 6, progress)
+    stages = Stages("simulation", 10 if ablations else 7, progress)
     with stages.stage(f"KUKA impact tests ({len(gains)} gains × {len(surfaces)} surfaces)"):
         study = impact_study(gains=gains, surfaces=surfaces)
     if ablations:
@@ -288,6 +302,11 @@ def write_simulation_report(
             wall.table, design, (0.9 * wall.stability_limit, 1.1 * wall.stability_limit)
         )
         dampings = damping_table(wall.table)
+    with stages.stage(
+        f"Monte Carlo against the certificate ({monte_carlo_samples} samples + 64 vertices "
+        f"× {len(monte_carlo_gains)} gains)"
+    ):
+        carlo = [monte_carlo(g, monte_carlo_samples) for g in monte_carlo_gains]
     elapsed = time.perf_counter() - clock
     figures = {
         "fig_2_15_impacts.png": plot_impact_grid(study),
@@ -419,6 +438,33 @@ included):
 
 {dampings}
 """
+    text += _monte_carlo_section(carlo)
     path = directory / "summary.md"
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def _monte_carlo_section(results: list[MonteCarloResult]) -> str:
+    """The Monte Carlo section of ``summary.md``: the certificate and the counts per class."""
+    parts = [
+        "\n## Monte Carlo against the certificate (`compliant simulate montecarlo`)\n\n"
+        "Impact runs of the set-up above with the operator (m_o, c_o, k_o) and the surface "
+        "(m_e at the tool, Kelvin–Voigt c_e, k_e) drawn from the human and stiff-environment "
+        "boxes of §2.5.2: uniform samples (seed 0), the 64 vertices and, for a margin below "
+        "1, the destabilizing pair the margin reports; classes as above. Counts of these "
+        "runs only (method and what they do not show: `docs/simulate.md`).\n"
+    ]
+    for result in results:
+        m = result.margin
+        margin = float(m.margin)
+        if margin < 1.0:
+            pair = ", ".join(f"{k} = {float(v):.4g}" for k, v in m.destabilizing.items())
+            head = f"robust margin {margin:.3g} < 1, reported destabilizing pair {pair}"
+        else:
+            certified = "certified" if bool(m.certified) else "not certified"
+            head = f"robust margin {margin:.3g} ≥ 1 ({certified})"
+        parts.append(
+            f"\nβ_o/c_v = {result.gain:g} m/(N·s): {head}; {result.samples} samples.\n\n"
+            f"{result.markdown()}\n"
+        )
+    return "".join(parts)

@@ -130,7 +130,8 @@ def test_environment_mass_in_both_paths(robot):
     assert np.abs(f[4 * n + 3 :] - plant.wf * (F_e - x[4 * n + 3 :])).max() < 1e-9 * plant.wf
     model = bilateral_kernel.kernel_model(plant, IntegratorSettings(sample_time=1e-3))
     kin = bilateral_kernel._kinematics(model, x[:n])
-    f_fast = bilateral_kernel._derivative(model, 0.2, x, kin, hold, active)
+    w = bilateral_kernel.workspace(n, model.gravity)
+    f_fast = bilateral_kernel._derivative(model, 0.2, x, kin, hold, active, w)
     assert np.abs(f_fast - f).max() < 1e-12 * np.abs(f).max()
     A = plant.jacobian(0.2, x, hold, active)
     eps, numeric = 1e-7, np.empty_like(A)

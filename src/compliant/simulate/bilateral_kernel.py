@@ -31,19 +31,35 @@ from numpy.typing import NDArray
 
 from compliant.simulate.chain import (
     _cholesky_solve,
+    body_frames_into,
+    cholesky_solve_into,
     forward_dynamics,
     frame_acceleration,
     frame_jacobian,
     frame_position,
     kinematics,
     mass_matrix,
+    mass_matrix_bodies_into,
     rnea,
+    rnea_bodies_into,
 )
 from compliant.simulate.integrator import _TAYLOR, MAX_ITERATIONS, THETA
 
-__all__ = ["KernelModel", "activation", "first_hold", "jacobian", "kernel_model", "run", "supports"]
+__all__ = [
+    "KernelModel",
+    "Workspace",
+    "activation",
+    "first_hold",
+    "jacobian",
+    "kernel_model",
+    "run",
+    "supports",
+    "workspace",
+]
 
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+#: Helpers that take the model are inlined (a call would copy the whole named tuple).
+_INLINE = {**_JIT, "inline": "always"}
 
 #: Everything the compiled run needs, as arrays and numbers (a numba-typed named tuple).
 KernelModel = namedtuple(
@@ -116,25 +132,62 @@ KernelModel = namedtuple(
 )
 
 
+#: Scratch arrays of :func:`_derivative`, allocated once per run (:func:`workspace`).
+Workspace = namedtuple(
+    "Workspace",
+    ["c", "Iw", "M", "Jv", "Iz", "forces", "moments", "h", "zero", "rhs", "L", "y", "ddq",
+     "tau", "spring", "gravity"],
+)  # fmt: skip
+
+
+def workspace(n: int, gravity: NDArray) -> Workspace:
+    """Scratch arrays of the derivative for an n-joint chain (``gravity``: m/s², (3,))."""
+    return Workspace(
+        c=np.empty((n, 3)),
+        Iw=np.empty((n, 3, 3)),
+        M=np.empty((n, n)),
+        Jv=np.empty((n, 3)),
+        Iz=np.empty((n, 3)),
+        forces=np.empty((n, 3)),
+        moments=np.empty((n, 3)),
+        h=np.empty(n),
+        zero=np.zeros(n),
+        rhs=np.empty(n),
+        L=np.empty((n, n)),
+        y=np.empty(n),
+        ddq=np.empty(n),
+        tau=np.empty(n),
+        spring=np.empty(n),
+        gravity=-np.ascontiguousarray(gravity, dtype=float),
+    )
+
+
 # -- the plant --------------------------------------------------------------------------
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _profile(m: KernelModel, t: float) -> NDArray:
     """F*(t) of the operator (:class:`~compliant.simulate.signals.Profile`)."""
     times, values = m.profile_times, m.profile_values
     if m.profile_period > 0:
         t = times[0] + (t - times[0]) % m.profile_period
+    out = np.empty(3)
     if times.size == 1 or t <= times[0]:
-        return values[0].copy()
+        out[:] = values[0]
+        return out
     if t >= times[-1]:
-        return values[-1].copy()
-    i = np.searchsorted(times, t, side="right") - 1
+        out[:] = values[-1]
+        return out
+    i = 0
+    while times[i + 1] <= t:
+        i += 1
     s = (t - times[i]) / (times[i + 1] - times[i])
     if m.profile_smooth:
         s = 0.5 * (1.0 - math.cos(math.pi * s))
-    return values[i] + (values[i + 1] - values[i]) * s
+    for r in range(3):
+        out[r] = values[i, r] + (values[i + 1, r] - values[i, r]) * s
+    return out
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _law(m: KernelModel, delta: float, rate: float) -> tuple[float, float, float]:
     """Unclipped surface force and its derivatives (∂/∂δ, ∂/∂δ̇)."""
     k, c = m.surface_stiffness, m.surface_damping
@@ -147,7 +200,7 @@ def _law(m: KernelModel, delta: float, rate: float) -> tuple[float, float, float
     return dp**n * factor, slope * factor, dp**n * c
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _activation(m: KernelModel, delta: float, rate: float) -> float:
     k, c = m.surface_stiffness, m.surface_damping
     if m.surface_kind == 1:
@@ -155,7 +208,7 @@ def _activation(m: KernelModel, delta: float, rate: float) -> float:
     return min(delta, max(delta, 0.0) ** m.surface_exponent * (1.0 + (c / k) * rate))
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _kinematics(m: KernelModel, q: NDArray):
     """(R, p, z, J_o, J_e, p_o, p_e) at q: joint frames, the 6 × n Jacobians and positions
     of the operator and end-effector frames (computed once per state, shared by the
@@ -168,7 +221,7 @@ def _kinematics(m: KernelModel, q: NDArray):
     return R, p, z, Jo, Je, pos_o, pos_e
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _linear_velocity(J: NDArray, v: NDArray) -> NDArray:
     """The first three rows of J times v."""
     out = np.zeros(3)
@@ -178,7 +231,7 @@ def _linear_velocity(J: NDArray, v: NDArray) -> NDArray:
     return out
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _ports(m: KernelModel, t: float, kin, v: NDArray, active: NDArray):
     """Port velocities, the hand force and the surface's push at the kinematics ``kin``."""
     Jo, Je, pos_o, pos_e = kin[3], kin[4], kin[5], kin[6]
@@ -196,7 +249,7 @@ def _ports(m: KernelModel, t: float, kin, v: NDArray, active: NDArray):
     return vo, ve, hand, contact, delta, rate, dk, dc
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _external_torque(kin, hand: NDArray, contact: NDArray, m: KernelModel) -> NDArray:
     """τ_ext = J_oᵀ (F_hand + hand weight) + J_eᵀ (F_contact + environment weight)
     (eq. 2.39)."""
@@ -210,7 +263,7 @@ def _external_torque(kin, hand: NDArray, contact: NDArray, m: KernelModel) -> ND
     return tau
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def _motor(m: KernelModel, q, v, th, om, theta_d, g_d):
     """τ_m of eq. 2.40 (saturated) and the mask of joints not in saturation."""
     n = q.size
@@ -231,18 +284,31 @@ def _motor(m: KernelModel, q, v, th, om, theta_d, g_d):
 
 
 @numba.njit(**_JIT)
-def _derivative(m: KernelModel, t: float, x: NDArray, kin, hold: NDArray, active: NDArray):
-    """ẋ of the plant at x (with its kinematics ``kin``)."""
+def _derivative(
+    m: KernelModel, t: float, x: NDArray, kin, hold: NDArray, active: NDArray, w: Workspace
+):
+    """ẋ of the plant at x (with its kinematics ``kin``; ``w`` is scratch)."""
     n = m.K.size
     q, v, th, om = x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n : 4 * n]
     R, p, z = kin[0], kin[1], kin[2]
     _vo, _ve, hand, contact, _delta, _rate, _dk, _dc = _ports(m, t, kin, v, active)
-    tau = _external_torque(kin, hand, contact, m)
-    spring = np.empty(n)
+    Jo, Je = kin[3], kin[4]
+    tau, spring = w.tau, w.spring
     for i in range(n):
         spring[i] = m.K[i] * (th[i] - q[i]) + m.D1[i] * (om[i] - v[i])
-        tau[i] += spring[i]
-    ddq, _ = forward_dynamics(R, p, z, m.mass, m.com, m.inertia, m.gravity, v, tau)
+        value = spring[i]
+        for r in range(3):
+            value += Jo[r, i] * (hand[r] + m.weight[r])
+            value += Je[r, i] * (contact[r] + m.environment_weight[r])
+        tau[i] = value
+    # q̈ = M⁻¹ (τ − h(q, q̇)): the chain's forward dynamics in the scratch arrays
+    body_frames_into(R, p, m.com, m.inertia, w.c, w.Iw)
+    mass_matrix_bodies_into(p, z, w.c, w.Iw, m.mass, w.M, w.Jv, w.Iz)
+    rnea_bodies_into(p, z, w.c, w.Iw, m.mass, w.gravity, v, w.zero, w.forces, w.moments, w.h)
+    for i in range(n):
+        w.rhs[i] = tau[i] - w.h[i]
+    cholesky_solve_into(w.M, w.rhs, w.L, w.y, w.ddq)
+    ddq = w.ddq
     tm, _ = _motor(m, q, v, th, om, hold[:n], hold[n:])
     out = np.empty(x.size)
     for i in range(n):
@@ -350,7 +416,7 @@ def jacobian(m: KernelModel, t: float, x: NDArray, hold: NDArray, active: NDArra
     return A
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def activation(m: KernelModel, x: NDArray, kin) -> float:
     """Activation of the surface contact (the only contact) at x with its kinematics."""
     n = m.K.size
@@ -415,6 +481,55 @@ def _propagator(Bal: NDArray, norm: float, scale: NDArray, h: float) -> NDArray:
     for i in range(N):
         for j in range(N):
             out[i, j] = R[i, j] / scale[j] * scale[i] * h
+    return out
+
+
+#: Terms of the Taylor series of P_τ f at most (:func:`_action_series`).
+SERIES_TERMS = 80
+
+
+@numba.njit(**_JIT)
+def _action_series(Bal: NDArray, scale: NDArray, f: NDArray, h: float) -> tuple[NDArray, int]:
+    """Vectors v_k = B^k D⁻¹ f of P_τ f = D Σ_k τ^{k+1} v_k / (k + 1)! for τ ≤ h (B = D⁻¹AD).
+
+    The event trials of one step all propagate the same f with the same A, so the series'
+    vectors are computed once per located event and each trial costs a sum of vectors
+    instead of a matrix exponential. Returns (vectors, count) with the count 0 when the
+    terms have not dropped below 2⁻⁶⁰ of the first within :data:`SERIES_TERMS` (the caller
+    then uses :func:`_propagator`).
+    """
+    N = f.size
+    V = np.empty((SERIES_TERMS, N))
+    for i in range(N):
+        V[0, i] = f[i] / scale[i]
+    first = np.abs(V[0]).sum() * h
+    if first == 0.0:
+        return V, 1
+    weight = h
+    for k in range(1, SERIES_TERMS):
+        for i in range(N):
+            acc = 0.0
+            for j in range(N):
+                acc += Bal[i, j] * V[k - 1, j]
+            V[k, i] = acc
+        weight *= h / (k + 1)
+        if k > 4 and np.abs(V[k]).sum() * weight < 2.0**-60 * first:
+            return V, k + 1
+    return V, 0
+
+
+@numba.njit(**_JIT)
+def _action(V: NDArray, terms: int, scale: NDArray, tau: float) -> NDArray:
+    """P_τ f from the vectors of :func:`_action_series`."""
+    N = V.shape[1]
+    out = np.zeros(N)
+    weight = tau
+    for k in range(terms):
+        for i in range(N):
+            out[i] += weight * V[k, i]
+        weight *= tau / (k + 2)
+    for i in range(N):
+        out[i] *= scale[i]
     return out
 
 
@@ -488,6 +603,12 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
     pending = np.zeros(n)
     x = x0.copy()
     has_surface = m.surface_kind != 0
+    w = Workspace(
+        np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, n)), np.empty((n, 3)),
+        np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.zeros(n),
+        np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+        -m.gravity,
+    )  # fmt: skip
     active = np.zeros(1, dtype=np.bool_)
     kin = _kinematics(m, x[:n])
     hold, q_d, pending, head = _sample(m, x, kin, reg_state, buffer, head, q_d, pending)
@@ -535,7 +656,7 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
                 P = _propagator(Bal, norm, m.scale, h)
                 used += 1
                 P_step = h
-            f = _derivative(m, t + 0.5 * h, x, kin, hold, active)
+            f = _derivative(m, t + 0.5 * h, x, kin, hold, active, w)
             derivatives += 1
             x1 = _step(x, P, f)
             kin1 = _kinematics(m, x1[:n])
@@ -547,13 +668,17 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
                     # Illinois regula falsi on a(x + P_τ f) in (0, h]
                     lo, hi, g_lo, g_hi, x_hi = 0.0, h, a0, a1, x1
                     side = 0
+                    series, terms = _action_series(Bal, m.scale, f, h)
                     for _ in range(MAX_ITERATIONS if (a1 > 0) != (a0 > 0) else 0):
                         if hi - lo <= m.event_tolerance * h:
                             break
                         tt = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
                         tt = min(max(tt, lo + 0.01 * (hi - lo)), hi - 0.01 * (hi - lo))
-                        x_t = x + _propagator(Bal, norm, m.scale, tt) @ f
-                        used += 1
+                        if terms:
+                            x_t = x + _action(series, terms, m.scale, tt)
+                        else:
+                            x_t = x + _propagator(Bal, norm, m.scale, tt) @ f
+                            used += 1
                         g = activation(m, x_t, _kinematics(m, x_t[:n]))
                         if (g > 0) == (g_lo > 0):
                             lo, g_lo = tt, g

@@ -185,6 +185,16 @@ def body_frames(R: NDArray, p: NDArray, com: NDArray, inertia: NDArray) -> tuple
     n = R.shape[0]
     c = np.empty((n, 3))
     Iw = np.empty((n, 3, 3))
+    body_frames_into(R, p, com, inertia, c, Iw)
+    return c, Iw
+
+
+@numba.njit(**_JIT)
+def body_frames_into(
+    R: NDArray, p: NDArray, com: NDArray, inertia: NDArray, c: NDArray, Iw: NDArray
+) -> None:
+    """:func:`body_frames` into given arrays."""
+    n = R.shape[0]
     for b in range(n):
         for r in range(3):
             c[b, r] = (
@@ -207,7 +217,6 @@ def body_frames(R: NDArray, p: NDArray, com: NDArray, inertia: NDArray) -> tuple
             )
             for k in range(3):
                 Iw[b, r, k] = t0 * R[b, k, 0] + t1 * R[b, k, 1] + t2 * R[b, k, 2]
-    return c, Iw
 
 
 @numba.njit(**_JIT)
@@ -223,11 +232,32 @@ def rnea_bodies(
 ) -> NDArray:
     """Newton–Euler torques from the world body quantities of :func:`body_frames`."""
     n = v.size
+    tau = np.empty(n)
+    rnea_bodies_into(
+        p, z, c, Iw, mass, base_acceleration, v, a, np.empty((n, 3)), np.empty((n, 3)), tau
+    )
+    return tau
+
+
+@numba.njit(**_JIT)
+def rnea_bodies_into(
+    p: NDArray,
+    z: NDArray,
+    c: NDArray,
+    Iw: NDArray,
+    mass: NDArray,
+    base_acceleration: NDArray,
+    v: NDArray,
+    a: NDArray,
+    forces: NDArray,
+    moments: NDArray,
+    tau: NDArray,
+) -> None:
+    """:func:`rnea_bodies` into ``tau`` with scratch arrays ``forces``, ``moments`` (n, 3)."""
+    n = v.size
     w0 = w1 = w2 = 0.0
     d0 = d1 = d2 = 0.0
     a0, a1, a2 = base_acceleration[0], base_acceleration[1], base_acceleration[2]
-    forces = np.empty((n, 3))
-    moments = np.empty((n, 3))
     for i in range(n):
         if i > 0:  # acceleration of joint origin i, fixed in body i − 1
             r0, r1, r2 = p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1], p[i, 2] - p[i - 1, 2]
@@ -258,7 +288,6 @@ def rnea_bodies(
         moments[i, 0] += r1 * F2 - r2 * F1
         moments[i, 1] += r2 * F0 - r0 * F2
         moments[i, 2] += r0 * F1 - r1 * F0
-    tau = np.empty(n)
     f0 = f1 = f2 = 0.0
     m0 = m1 = m2 = 0.0
     for i in range(n - 1, -1, -1):
@@ -274,7 +303,6 @@ def rnea_bodies(
         m1 += moments[i, 1]
         m2 += moments[i, 2]
         tau[i] = z[i, 0] * m0 + z[i, 1] * m1 + z[i, 2] * m2
-    return tau
 
 
 @numba.njit(**_JIT)
@@ -300,9 +328,25 @@ def mass_matrix_bodies(p: NDArray, z: NDArray, c: NDArray, Iw: NDArray, mass: ND
     """M(q) = Σ_b m_b J_b,vᵀ J_b,v + J_b,ωᵀ I_b J_b,ω, shape (n, n), with J_b,v and J_b,ω the
     Jacobians of body b's centre of mass (columns z_k × (c_b − p_k) and z_k, k ≤ b)."""
     n = mass.size
-    M = np.zeros((n, n))
-    Jv = np.empty((n, 3))
-    Iz = np.empty((n, 3))
+    M = np.empty((n, n))
+    mass_matrix_bodies_into(p, z, c, Iw, mass, M, np.empty((n, 3)), np.empty((n, 3)))
+    return M
+
+
+@numba.njit(**_JIT)
+def mass_matrix_bodies_into(
+    p: NDArray,
+    z: NDArray,
+    c: NDArray,
+    Iw: NDArray,
+    mass: NDArray,
+    M: NDArray,
+    Jv: NDArray,
+    Iz: NDArray,
+) -> None:
+    """:func:`mass_matrix_bodies` into ``M`` with scratch arrays ``Jv``, ``Iz`` (n, 3)."""
+    n = mass.size
+    M[:] = 0.0
     for b in range(n):
         Ib = Iw[b]
         for j in range(b + 1):
@@ -320,7 +364,6 @@ def mass_matrix_bodies(p: NDArray, z: NDArray, c: NDArray, Iw: NDArray, mass: ND
     for j in range(n):
         for k in range(j + 1, n):
             M[j, k] = M[k, j]
-    return M
 
 
 @numba.njit(**_JIT)
@@ -336,7 +379,15 @@ def mass_matrix(
 def _cholesky_solve(M: NDArray, b: NDArray) -> NDArray:
     """x with M x = b for a symmetric positive definite M (Cholesky, in fixed order)."""
     n = b.size
-    L = np.zeros((n, n))
+    x = np.empty(n)
+    cholesky_solve_into(M, b, np.empty((n, n)), np.empty(n), x)
+    return x
+
+
+@numba.njit(**_JIT)
+def cholesky_solve_into(M: NDArray, b: NDArray, L: NDArray, y: NDArray, x: NDArray) -> None:
+    """:func:`_cholesky_solve` into ``x`` with scratch arrays ``L`` (n, n) and ``y`` (n,)."""
+    n = b.size
     for j in range(n):
         s = M[j, j]
         for k in range(j):
@@ -347,19 +398,16 @@ def _cholesky_solve(M: NDArray, b: NDArray) -> NDArray:
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             L[i, j] = s / L[j, j]
-    y = np.empty(n)
     for i in range(n):
         s = b[i]
         for k in range(i):
             s -= L[i, k] * y[k]
         y[i] = s / L[i, i]
-    x = np.empty(n)
     for i in range(n - 1, -1, -1):
         s = y[i]
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
-    return x
 
 
 @numba.njit(**_JIT)

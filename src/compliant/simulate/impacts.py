@@ -119,10 +119,10 @@ WINDOW = (0.9, 2.05)
 #: Window of the free motion after the release, the hand still on the handle (s).
 RELEASE_WINDOW = (2.4, 3.0)
 #: Loop samples between Jacobian refreshes of the impact runs (contact events refresh it
-#: too): 20 ms, over which M(q) and the port Jacobians barely change; refreshing every
+#: too): 40 ms, over which M(q) and the port Jacobians barely change; refreshing every
 #: sample instead moves the contact force by less than halving the step does
 #: (``bench/bench_simulate.py`` prints both).
-RELINEARIZE_SAMPLES = 20
+RELINEARIZE_SAMPLES = 40
 #: Gap between the tool and the surface at rest (m).
 GAP = 0.010
 #: Relative band of the settling time and residual-amplitude thresholds.

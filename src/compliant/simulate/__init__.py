@@ -9,6 +9,8 @@ releases, and an operator's hand (:mod:`~compliant.simulate.integrator`,
   dynamics (:mod:`~compliant.simulate.bilateral`, :mod:`~compliant.simulate.elastic_joint`):
   the impact tests of Fig. 2.15 and the pull-off of Fig. 2.16
   (:mod:`~compliant.simulate.impacts`);
+* seed 000, §2.5.2 — a Monte Carlo of the impact runs over the operator and environment
+  boxes against the robust-stability certificate (:mod:`~compliant.simulate.montecarlo`);
 * seed 001, §6.3 — the tethered underwater vehicle under impedance control and under an
   integrating LQG/LTR positioning controller (:mod:`~compliant.simulate.vehicle`);
 * seed 001, §6.4 — the one-axis table driven against a wall (:mod:`~compliant.simulate.table`).
@@ -65,6 +67,7 @@ from compliant.simulate.metrics import (
     residual_amplitude,
     settling_time,
 )
+from compliant.simulate.montecarlo import MonteCarloResult, MonteCarloRun, monte_carlo
 from compliant.simulate.operator import Operator
 from compliant.simulate.report import impact_table, write_simulation_report
 from compliant.simulate.results import time_series
@@ -119,6 +122,8 @@ __all__ = [
     "JointOptions",
     "KelvinVoigt",
     "LimitCycle",
+    "MonteCarloResult",
+    "MonteCarloRun",
     "OneAxisTable",
     "Operator",
     "PhaseMetrics",
@@ -156,6 +161,7 @@ __all__ = [
     "kuka_drive_friction",
     "limit_cycle",
     "limit_cycle_ablation",
+    "monte_carlo",
     "positioning_scenario",
     "pull_off",
     "pull_off_ablation",

@@ -239,3 +239,15 @@ def test_the_pole_placement_parameters_come_from_the_file_and_the_command_line(t
     (tmp_path / "joints.toml").write_text(JOINTS + "[design]\nslow_pair_hz = 4\n")
     assert main(base) == 0
     assert kp() == slower
+
+
+def test_simulate_montecarlo_prints_the_counts(capsys):
+    """0.033 (margin < 1): the reported destabilizing pair's run is counted divergent."""
+    args = ["simulate", "montecarlo", "--gain", "0.033", "--samples", "0", "--no-vertices"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "robust margin 0.686" in out
+    row = next(line for line in out.splitlines() if line.startswith("destabilizing"))
+    assert row.split() == ["destabilizing", "1", "0", "0", "1", "0"]
+    assert main(["simulate", "montecarlo", "--samples", "-3"]) == 2
+    assert "samples must be an integer >= 0" in capsys.readouterr().err

@@ -87,7 +87,7 @@ class DiscreteSystem:
                 )
             if sys.dt not in (0, None):
                 raise InputTypeError("systems must be continuous-time (dt = 0)")
-            ss = control.ss(sys)
+            ss = sys if isinstance(sys, control.StateSpace) else control.ss(sys)
             A, B, C, D = (
                 np.atleast_2d(np.asarray(m, dtype=float)) for m in (ss.A, ss.B, ss.C, ss.D)
             )

@@ -115,8 +115,11 @@ class MonteCarloResult:
     def summary(self) -> str:
         """A plain-text table of the counts per kind and class, with the certificate."""
         margin = float(self.margin.margin)
+        capped = (
+            f" (capped by the {self.margin.capped_by} limit)" if str(self.margin.capped_by) else ""
+        )
         verdict = (
-            "complementary stable (margin >= 1)"
+            f"complementary stable{capped}"
             if margin >= 1.0 and bool(self.margin.certified)
             else f"destabilizing pair reported at scale {margin:.3g}"
             if margin < 1.0
@@ -132,7 +135,8 @@ class MonteCarloResult:
         ]
         lines = [
             f"Monte Carlo of the KUKA impact run, β_o/c_v = {self.gain:g} m/(N·s): robust "
-            f"margin {margin:.4g}, {verdict}; {self.samples} uniform samples (seed "
+            f"margin {'≥ ' if capped else ''}{margin:.4g}, {verdict}; {self.samples} uniform "
+            f"samples (seed "
             f"{self.seed})" + "".join(f", {e}" for e in extra),
             f"{'members':15s} {'runs':>5s} " + " ".join(f"{c:>21s}" for c in CLASSES),
         ]

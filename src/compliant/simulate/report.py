@@ -462,7 +462,8 @@ def _monte_carlo_section(results: list[MonteCarloResult]) -> str:
             head = f"robust margin {margin:.3g} < 1, reported destabilizing pair {pair}"
         else:
             certified = "certified" if bool(m.certified) else "not certified"
-            head = f"robust margin {margin:.3g} ≥ 1 ({certified})"
+            capped = f", capped by the {m.capped_by} limit" if str(m.capped_by) else ""
+            head = f"robust margin ≥ {margin:.3g}{capped} ({certified})"
         parts.append(
             f"\nβ_o/c_v = {result.gain:g} m/(N·s): {head}; {result.samples} samples.\n\n"
             f"{result.markdown()}\n"

@@ -146,3 +146,30 @@ def test_environment_mass_in_both_paths(robot):
     assert np.abs((A - numeric) / scale).max() < 2e-2
     A_fast = bilateral_kernel.jacobian(model, 0.2, x, hold, active)
     assert np.abs((A_fast - A) / scale).max() < 1e-8
+
+
+def test_the_kernel_rebalances_a_stiff_contact(robot):
+    """In contact with aluminium (5·10⁶ N/m) the Jacobian's rows span orders of magnitude: the
+    compiled balancing (powers of 2) brings ‖D⁻¹AD‖₁ within a factor 2 of LAPACK's gebal."""
+    from compliant.simulate import bilateral_kernel
+    from compliant.simulate.integrator import balancing
+
+    q0 = np.array(KUKA_LWR4_POSES["stiff"])
+    tool = robot.frame_position(q0, robot.frames.end_effector)
+    surface = Surface(law=SURFACES["aluminium"][0], height=float(tool[2]) + 1e-4)
+    loop = AdmittanceLoop.amplification(0.017, 0.005)
+    plant = _BilateralPlant(
+        robot, q0, loop, JointOptions(), firm_operator(), surface, None, SafetyLimits()
+    )
+    x = np.zeros(plant.n_states)
+    x[:7], x[14:21] = q0, plant.dyn.equilibrium(q0)
+    hold = plant.sample(0, 0.0, x)
+    A = plant.jacobian(0.0, x, hold, np.array([True]))
+
+    def norm(scale):
+        return np.abs(A * scale[None, :] / scale[:, None]).sum(axis=0).max()
+
+    scale = bilateral_kernel.balancing(A)
+    assert np.array_equal(np.exp2(np.round(np.log2(scale))), scale)
+    assert norm(scale) < 2.0 * norm(balancing(A))
+    assert norm(scale) < 1e-2 * norm(np.ones(A.shape[0]))

@@ -38,7 +38,6 @@ from compliant.simulate.integrator import (
     EventRecord,
     IntegratorSettings,
     Trajectory,
-    balancing,
     integrate,
 )
 from compliant.simulate.operator import Operator
@@ -563,16 +562,6 @@ def _compiled_run(
         raise ParameterError(f"duration must be positive (s), got {duration!r}")
     n = plant.n
     model = bilateral_kernel.kernel_model(plant, settings)
-    hold0 = bilateral_kernel.first_hold(model, x0)
-    active0 = np.array(
-        [
-            plant.surface is not None
-            and bilateral_kernel.activation(model, x0, bilateral_kernel._kinematics(model, x0[:n]))
-            > 0
-        ]
-    )
-    scale = balancing(bilateral_kernel.jacobian(model, 0.0, x0, hold0, active0))
-    model = model._replace(scale=np.ascontiguousarray(scale))
     n_samples = max(1, round(duration / settings.sample_time))
     out = bilateral_kernel.run(model, x0, n_samples)
     t, X, hold, _, ev_time, ev_onset, stop, stop_value, error, error_time = out[1:11]

@@ -7,10 +7,13 @@ tool, the first-order sensor filters and the sampled admittance loop; the expone
 step with a frozen Jacobian, the located contact events (Illinois regula falsi) and the
 early stops. A whole run is one call, so a step costs no Python call.
 
-Differences from the reference path, both within its stated accuracy: the link block of the
+Differences from the reference path, all within its stated accuracy: the link block of the
 Jacobian, ∂q̈/∂(q, q̇) at fixed joint torque, is taken by central differences of the
-compiled forward dynamics (pinocchio's analytic ABA derivatives in the reference), and the
-sums are evaluated in another order, so the two paths agree to rounding, not to the bit.
+compiled forward dynamics (pinocchio's analytic ABA derivatives in the reference); the
+Jacobian is rebalanced at every refresh (:func:`balancing`; the reference keeps the scaling
+of the first); the event trials sum the Taylor series of P_τ f (:func:`_action_series`)
+instead of forming P_τ; and the sums are evaluated in another order. The two paths agree to
+rounding, not to the bit.
 Each path gives the same bits on every run.
 
 The compiled path covers the configurations of the impact tests: an
@@ -18,6 +21,11 @@ The compiled path covers the configurations of the impact tests: an
 Hunt–Crossley law or none, filtered sensors, no joint friction and no prescribed forces
 (:func:`supports`); :func:`~compliant.simulate.bilateral.simulate_bilateral` uses the
 reference path otherwise.
+
+The compiled functions are cached next to the sources (numba ``cache=True``; the first run
+after an installation compiles for about a minute). numba checks a cached function against
+its own source file only: after editing :mod:`compliant.simulate.chain`, remove the
+``__pycache__/*.nbi`` files of this package so that the loop is compiled again.
 """
 
 from __future__ import annotations
@@ -49,7 +57,7 @@ __all__ = [
     "KernelModel",
     "Workspace",
     "activation",
-    "first_hold",
+    "balancing",
     "jacobian",
     "kernel_model",
     "run",
@@ -127,7 +135,6 @@ KernelModel = namedtuple(
         "relinearize_every",
         "event_tolerance",
         "max_events",
-        "scale",
     ],
 )
 
@@ -534,6 +541,50 @@ def _action(V: NDArray, terms: int, scale: NDArray, tau: float) -> NDArray:
 
 
 @numba.njit(**_JIT)
+def balancing(A: NDArray) -> NDArray:
+    """Diagonal scaling D (powers of 2) that balances the rows and columns of A
+    (Parlett–Reinsch, LAPACK gebal without permutation), shape (N,).
+
+    Rebalanced at every Jacobian refresh: a stiff contact turning on changes the rows' scales
+    by orders of magnitude (an aluminium surface: ‖h D⁻¹AD‖₁ from 3 to 900 with the scaling
+    of the free robot, 11 squarings instead of 3).
+    """
+    N = A.shape[0]
+    B = A.copy()
+    scale = np.ones(N)
+    for _ in range(100):
+        converged = True
+        for i in range(N):
+            c = 0.0
+            r = 0.0
+            for j in range(N):
+                if j != i:
+                    c += abs(B[j, i])
+                    r += abs(B[i, j])
+            if c == 0.0 or r == 0.0:
+                continue
+            total = c + r
+            f = 1.0
+            g = r / 2.0
+            while c < g:
+                f *= 2.0
+                c *= 4.0
+            g = r * 2.0
+            while c > g:
+                f /= 2.0
+                c /= 4.0
+            if (c + r) / f < 0.95 * total:
+                converged = False
+                scale[i] *= f
+                for j in range(N):
+                    B[i, j] /= f
+                    B[j, i] *= f
+        if converged:
+            break
+    return scale
+
+
+@numba.njit(**_JIT)
 def _balanced(A: NDArray, scale: NDArray) -> tuple[NDArray, float]:
     N = A.shape[0]
     Bal = np.empty((N, N))
@@ -614,7 +665,7 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
     hold, q_d, pending, head = _sample(m, x, kin, reg_state, buffer, head, q_d, pending)
     if has_surface:
         active[0] = activation(m, x, kin) > 0
-    Bal, norm = np.empty((N, N)), 0.0
+    Bal, norm, scale = np.empty((N, N)), 0.0, np.ones(N)
     used, derivatives, stop, stop_value = 0, 0, 0, 0.0
     since = m.relinearize_every
     have_propagator = False
@@ -649,11 +700,13 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
         t_end, remaining, h, events_here = t + T, m.substeps, h0, 0
         while remaining > 0:
             if since >= m.relinearize_every or not have_propagator:
-                Bal, norm = _balanced(jacobian(m, t, x, hold, active), m.scale)
+                A = jacobian(m, t, x, hold, active)
+                scale = balancing(A)
+                Bal, norm = _balanced(A, scale)
                 have_propagator = True
                 since, P_step = 0, 0.0
             if h != P_step:
-                P = _propagator(Bal, norm, m.scale, h)
+                P = _propagator(Bal, norm, scale, h)
                 used += 1
                 P_step = h
             f = _derivative(m, t + 0.5 * h, x, kin, hold, active, w)
@@ -668,16 +721,16 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
                     # Illinois regula falsi on a(x + P_τ f) in (0, h]
                     lo, hi, g_lo, g_hi, x_hi = 0.0, h, a0, a1, x1
                     side = 0
-                    series, terms = _action_series(Bal, m.scale, f, h)
+                    series, terms = _action_series(Bal, scale, f, h)
                     for _ in range(MAX_ITERATIONS if (a1 > 0) != (a0 > 0) else 0):
                         if hi - lo <= m.event_tolerance * h:
                             break
                         tt = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
                         tt = min(max(tt, lo + 0.01 * (hi - lo)), hi - 0.01 * (hi - lo))
                         if terms:
-                            x_t = x + _action(series, terms, m.scale, tt)
+                            x_t = x + _action(series, terms, scale, tt)
                         else:
-                            x_t = x + _propagator(Bal, norm, m.scale, tt) @ f
+                            x_t = x + _propagator(Bal, norm, scale, tt) @ f
                             used += 1
                         g = activation(m, x_t, _kinematics(m, x_t[:n]))
                         if (g > 0) == (g_lo > 0):
@@ -902,16 +955,6 @@ def _sample(m, x, kin, reg_state, buffer, head, q_d, pending):
     return _set_point(m, q_d), q_d, delayed, head
 
 
-@numba.njit(**_JIT)
-def first_hold(m: KernelModel, x0: NDArray) -> NDArray:
-    """The held values of sample 0 from the loop's initial state (for the balancing)."""
-    n = m.K.size
-    reg_state = np.zeros(m.reg_A.shape[0])
-    buffer = np.zeros((m.delay + 1, n))
-    kin = _kinematics(m, x0[:n])
-    return _sample(m, x0, kin, reg_state, buffer, 0, x0[:n].copy(), np.zeros(n))[0]
-
-
 # -- Python side ------------------------------------------------------------------------
 def supports(plant: object) -> bool:
     """Whether the compiled path covers this bilateral plant (see the module docstring)."""
@@ -1027,5 +1070,4 @@ def kernel_model(plant: object, settings: object) -> KernelModel:
         relinearize_every=int(settings.relinearize_every),
         event_tolerance=float(settings.event_tolerance),
         max_events=int(settings.max_events_per_sample),
-        scale=np.ones(plant.n_states),
     )

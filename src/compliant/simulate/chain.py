@@ -40,6 +40,8 @@ __all__ = [
 ]
 
 _JIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
+#: The per-step building blocks are inlined into their callers.
+_INLINE = {**_JIT, "inline": "always"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,7 +138,7 @@ class SerialChain:
         )
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def kinematics(
     rotation: NDArray, translation: NDArray, axis: NDArray, q: NDArray
 ) -> tuple[NDArray, NDArray, NDArray]:
@@ -189,7 +191,7 @@ def body_frames(R: NDArray, p: NDArray, com: NDArray, inertia: NDArray) -> tuple
     return c, Iw
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def body_frames_into(
     R: NDArray, p: NDArray, com: NDArray, inertia: NDArray, c: NDArray, Iw: NDArray
 ) -> None:
@@ -239,7 +241,7 @@ def rnea_bodies(
     return tau
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def rnea_bodies_into(
     p: NDArray,
     z: NDArray,
@@ -333,7 +335,7 @@ def mass_matrix_bodies(p: NDArray, z: NDArray, c: NDArray, Iw: NDArray, mass: ND
     return M
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def mass_matrix_bodies_into(
     p: NDArray,
     z: NDArray,
@@ -384,7 +386,7 @@ def _cholesky_solve(M: NDArray, b: NDArray) -> NDArray:
     return x
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def cholesky_solve_into(M: NDArray, b: NDArray, L: NDArray, y: NDArray, x: NDArray) -> None:
     """:func:`_cholesky_solve` into ``x`` with scratch arrays ``L`` (n, n) and ``y`` (n,)."""
     n = b.size
@@ -429,7 +431,7 @@ def forward_dynamics(
     return _cholesky_solve(M, tau - h), M
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def frame_position(R: NDArray, p: NDArray, joint: int, offset: NDArray) -> NDArray:
     """World position of a point fixed at ``offset`` in the frame of ``joint`` (m)."""
     out = np.empty(3)
@@ -439,7 +441,7 @@ def frame_position(R: NDArray, p: NDArray, joint: int, offset: NDArray) -> NDArr
     return out
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def frame_jacobian(R: NDArray, p: NDArray, z: NDArray, joint: int, offset: NDArray) -> NDArray:
     """6 × n Jacobian (linear; angular) of that point, world axes at the point."""
     n = z.shape[0]
@@ -456,7 +458,7 @@ def frame_jacobian(R: NDArray, p: NDArray, z: NDArray, joint: int, offset: NDArr
     return J
 
 
-@numba.njit(**_JIT)
+@numba.njit(**_INLINE)
 def frame_acceleration(
     R: NDArray, p: NDArray, z: NDArray, joint: int, offset: NDArray, v: NDArray, a: NDArray
 ) -> NDArray:

@@ -242,12 +242,15 @@ def test_the_pole_placement_parameters_come_from_the_file_and_the_command_line(t
 
 
 def test_simulate_montecarlo_prints_the_counts(capsys):
-    """0.033 (margin < 1): the reported destabilizing pair's run is counted divergent."""
+    """0.033 (margin < 1): the reported pair oscillates, its image on the box diverges."""
     args = ["simulate", "montecarlo", "--gain", "0.033", "--samples", "0", "--no-vertices"]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "robust margin 0.686" in out
-    row = next(line for line in out.splitlines() if line.startswith("destabilizing"))
-    assert row.split() == ["destabilizing", "1", "0", "0", "1", "0"]
+    rows = [line.split() for line in out.splitlines() if line.startswith("destabilizing")]
+    assert rows == [
+        ["destabilizing", "1", "0", "1", "0", "0"],
+        ["destabilizing", "on", "the", "box", "1", "0", "0", "1", "0"],
+    ]
     assert main(["simulate", "montecarlo", "--samples", "-3"]) == 2
     assert "samples must be an integer >= 0" in capsys.readouterr().err

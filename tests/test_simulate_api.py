@@ -26,8 +26,9 @@ def test_report_writes_figures_and_table(tmp_path):
     assert "Largest stable contact stiffness of the sampled loop: 111.2 lbf/in" in text
     assert "the z-plane limit lies\ninside\nthat bracket" in text
     assert "| 0 | up to 57 |" in text and "| 200 | none |" in text
-    # the reported destabilizing pair of 0.033 diverges; the vertices are all counted
-    assert "| destabilizing | 1 | 0 | 0 | 1 | 0 |" in text
+    # 0.033: the reported pair oscillates, its image on the box diverges; every vertex counted
+    assert "| destabilizing | 1 | 0 | 1 | 0 | 0 |" in text
+    assert "| destabilizing on the box | 1 | 0 | 0 | 1 | 0 |" in text
     assert "| vertex | 64 |" in text
     for name in (
         "fig_2_15_impacts.png",

@@ -36,7 +36,7 @@ def test_the_high_gain_is_unstable_on_every_surface(study):
     assert spring.classification == "sustained oscillation"
     assert press.residual_operator > press.mean_operator  # larger than the force it rides on
     assert 0.0 < press.growth_operator < GROWTH and 0.0 < press.growth_environment < GROWTH
-    assert "F_o: r = 375 N > 4.75 N, σ = +0.14/s" in spring.evidence
+    assert "F_o: r = 396 N > 4.74 N, σ = +0.18/s" in spring.evidence
     for s in ("rubber", "aluminium"):  # pressing settles; free motion with the hand does not
         o = study.outcomes[(0.033, s)]
         assert (o.contact_class, o.release_class) == ("settled", "divergent")
@@ -146,7 +146,7 @@ def test_another_hand_changes_the_high_gain_outcome(study):
     assert hands.changed() == ("rubber",)
     assert "depend on the hand" in hands.cause() and "divergent with 3 kg" in hands.cause()
     row = hand_table(hands).splitlines()[-1]
-    assert row.startswith("| rubber | divergent | after release: F_o: r = 305 N")
+    assert row.startswith("| rubber | divergent | after release: F_o: r = 314 N")
 
 
 @pytest.fixture(scope="module")

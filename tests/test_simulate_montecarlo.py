@@ -8,17 +8,21 @@ from compliant.simulate.montecarlo import CLASSES, box_members, monte_carlo
 from compliant.uncertainty import PARAMETER_NAMES, UncertainImpedance
 
 
-def test_the_reported_destabilizing_pair_of_an_uncertified_gain_diverges():
-    """β_o/c_v = 0.033 has margin < 1; the pair the margin reports makes the nonlinear,
-    sampled robot diverge, while the same pair under the certified 0.017 settles."""
-    result = monte_carlo(0.033, 0, vertices=False, workers=1)
+def test_the_reported_destabilizing_pair_of_an_uncertified_gain_is_unstable():
+    """β_o/c_v = 0.033 has margin κ < 1. The pair the margin reports (a pole on the imaginary
+    axis of the linear loop) keeps the nonlinear robot in an oscillation far above the bound,
+    bounded by contact losses; its image on the box diverges (a safety stop). Under the
+    certified 0.017 the same two pairs settle."""
+    result = monte_carlo(0.033, 0, vertices=False, workers=2)
     assert float(result.margin.margin) < 1.0
-    (run,) = result.runs
-    assert run.kind == "destabilizing"
-    assert run.classification == "divergent"
-    same = monte_carlo(0.017, 0, members=[("destabilizing", run.parameters)], workers=1)
+    reported, image = result.runs
+    assert (reported.kind, image.kind) == ("destabilizing", "destabilizing on the box")
+    assert reported.classification == "sustained oscillation"
+    assert "contact losses" in reported.evidence
+    assert image.classification == "divergent" and image.stop_reason
+    same = monte_carlo(0.017, 0, members=[(r.kind, r.parameters) for r in result.runs])
     assert float(same.margin.margin) >= 1.0
-    assert same.runs[0].classification == "settled"
+    assert [r.classification for r in same.runs] == ["settled", "settled"]
 
 
 def test_no_member_of_the_boxes_diverges_under_a_certified_gain():
@@ -29,6 +33,7 @@ def test_no_member_of_the_boxes_diverges_under_a_certified_gain():
     assert sum(counts["vertex"].values()) == 64
     assert sum(counts["sample"].values()) == 4
     assert sum(counts["destabilizing"].values()) == 0
+    assert sum(counts["destabilizing on the box"].values()) == 0
     assert all(row["divergent"] == 0 and row["undetermined"] == 0 for row in counts.values())
     assert "vertex" in result.summary() and "| vertex | 64 |" in result.markdown()
 
@@ -45,10 +50,20 @@ def test_members_are_uniform_samples_the_vertices_and_the_reported_pair():
     human, env = UncertainImpedance.human(), UncertainImpedance.stiff_environment()
     bounds = np.array([human.m, human.c, human.k, env.m, env.c, env.k])
     pair = dict(zip(PARAMETER_NAMES, bounds.mean(axis=1), strict=True))
-    members = box_members(human, env, 2000, seed=3, destabilizing=pair)
+    members = box_members(human, env, 2000, seed=3, destabilizing=pair, scale=0.5)
     kinds = [k for k, _ in members]
     assert kinds.count("sample") == 2000 and kinds.count("vertex") == 64
-    assert kinds[-1] == "destabilizing"
+    assert kinds[-2:] == ["destabilizing", "destabilizing on the box"]
+    # the image: the nominal plus twice the deviation (scale 0.5), clipped into the box
+    off = {
+        n: v
+        for n, v in zip(
+            PARAMETER_NAMES, bounds[:, 0] + 0.4 * (bounds[:, 1] - bounds[:, 0]), strict=True
+        )
+    }
+    image = box_members(human, env, 0, seed=3, destabilizing=off, scale=0.5, vertices=False)[1][1]
+    expected = bounds.mean(axis=1) - 0.2 * (bounds[:, 1] - bounds[:, 0])
+    assert np.allclose([image[n] for n in PARAMETER_NAMES], expected, rtol=1e-12)
     samples = np.array([[p[n] for n in PARAMETER_NAMES] for k, p in members if k == "sample"])
     assert np.all(samples >= bounds[:, 0]) and np.all(samples <= bounds[:, 1])
     # uniform: the mean within 4 standard errors of the centre, the variance of (hi − lo)²/12

@@ -11,7 +11,10 @@ with
 * ``samples`` pairs drawn uniformly and independently in the six intervals
   (m_o, c_o, k_o, m_e, c_e, k_e) with a seeded generator (``numpy.random.default_rng``);
 * the 2⁶ = 64 vertices of the box;
-* when the margin is below 1, the destabilizing pair the margin reports.
+* when the margin κ is below 1, the destabilizing pair the margin reports (on the boundary
+  of the κ-scaled box, where the linear loop has a pole on the imaginary axis) and its image
+  on the box itself, the nominal plus the pair's deviation divided by κ (the same direction
+  at the full size of the box, clipped into it against rounding).
 
 Each member is one run: the operator (:class:`~compliant.simulate.Operator`) has the pair's
 m_o, c_o, k_o and the push of :func:`~compliant.simulate.firm_operator` (20 N, released at
@@ -47,11 +50,11 @@ from compliant.uncertainty import PARAMETER_NAMES, UncertainImpedance
 __all__ = ["CLASSES", "KINDS", "MonteCarloResult", "MonteCarloRun", "box_members", "monte_carlo"]
 
 #: Kinds of member, in the order of the summary.
-KINDS = ("sample", "vertex", "destabilizing")
+KINDS = ("sample", "vertex", "destabilizing", "destabilizing on the box")
 #: Run classes of :func:`~compliant.simulate.classify`, in the order of the summary.
 CLASSES = ("settled", "sustained oscillation", "divergent", "undetermined")
 
-Kind = Literal["sample", "vertex", "destabilizing"]
+Kind = Literal["sample", "vertex", "destabilizing", "destabilizing on the box"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,11 +63,14 @@ class MonteCarloRun:
 
     Attributes
     ----------
-    kind : {"sample", "vertex", "destabilizing"}
+    kind : {"sample", "vertex", "destabilizing", "destabilizing on the box"}
     parameters : dict of str to float
         m_o (kg), c_o (N·s/m), k_o (N/m), m_e (kg), c_e (N·s/m), k_e (N/m).
     classification : str
         Class of the run (one of :data:`CLASSES`).
+    evidence : str
+        The measured quantities behind the class (:attr:`ImpactOutcome.evidence
+        <compliant.simulate.ImpactOutcome>`).
     peak_force : float
         Largest contact force (N).
     stop_reason : str
@@ -74,6 +80,7 @@ class MonteCarloRun:
     kind: Kind
     parameters: dict[str, float]
     classification: str
+    evidence: str
     peak_force: float
     stop_reason: str
 
@@ -94,7 +101,7 @@ class MonteCarloResult:
     seed : int
         Seed of the generator.
     runs : tuple of MonteCarloRun
-        Samples, then vertices, then the destabilizing member (if any).
+        Samples, then vertices, then the destabilizing pair and its image on the box (if any).
     """
 
     gain: float
@@ -130,6 +137,7 @@ class MonteCarloResult:
             for kind, name in (
                 ("vertex", "the 64 vertices"),
                 ("destabilizing", "the reported pair"),
+                ("destabilizing on the box", "its image on the box"),
             )
             if self._has(kind)
         ]
@@ -138,12 +146,12 @@ class MonteCarloResult:
             f"margin {'≥ ' if capped else ''}{margin:.4g}, {verdict}; {self.samples} uniform "
             f"samples (seed "
             f"{self.seed})" + "".join(f", {e}" for e in extra),
-            f"{'members':15s} {'runs':>5s} " + " ".join(f"{c:>21s}" for c in CLASSES),
+            f"{'members':24s} {'runs':>5s} " + " ".join(f"{c:>21s}" for c in CLASSES),
         ]
         for kind, row in self.counts().items():
             total = sum(row.values())
             if total:
-                lines.append(f"{kind:15s} {total:5d} " + " ".join(f"{row[c]:21d}" for c in CLASSES))
+                lines.append(f"{kind:24s} {total:5d} " + " ".join(f"{row[c]:21d}" for c in CLASSES))
         return "\n".join(lines)
 
     def markdown(self) -> str:
@@ -174,6 +182,7 @@ def box_members(
     samples: int,
     seed: int,
     destabilizing: dict[str, float] | None = None,
+    scale: float | None = None,
     *,
     vertices: bool = True,
 ) -> list[tuple[Kind, dict[str, float]]]:
@@ -189,6 +198,9 @@ def box_members(
         Seed of ``numpy.random.default_rng``.
     destabilizing : dict of str to float, optional
         A destabilizing pair (the margin's ``destabilizing``), added when all six are finite.
+    scale : float, optional
+        The box scale κ of that pair (the margin), in (0, 1): its image on the box, nominal
+        + (pair − nominal)/κ clipped into the box, is added too.
     vertices : bool
         Include the 64 vertices.
 
@@ -205,9 +217,18 @@ def box_members(
     for corner in itertools.product(*bounds) if vertices else ():
         members.append(("vertex", dict(zip(PARAMETER_NAMES, map(float, corner), strict=True))))
     if destabilizing is not None:
-        values = [float(np.asarray(destabilizing[k])) for k in PARAMETER_NAMES]
-        if all(np.isfinite(values)):
+        values = np.array([float(np.asarray(destabilizing[k])) for k in PARAMETER_NAMES])
+        if np.all(np.isfinite(values)):
             members.append(("destabilizing", dict(zip(PARAMETER_NAMES, values, strict=True))))
+            if scale is not None and 0.0 < scale < 1.0:
+                centre = bounds.mean(axis=1)
+                image = np.clip(centre + (values - centre) / scale, bounds[:, 0], bounds[:, 1])
+                members.append(
+                    (
+                        "destabilizing on the box",
+                        dict(zip(PARAMETER_NAMES, map(float, image), strict=True)),
+                    )
+                )
     return members
 
 
@@ -240,6 +261,7 @@ def _run(
         kind=kind,
         parameters=dict(parameters),
         classification=outcome.classification,
+        evidence=outcome.evidence,
         peak_force=outcome.peak_force,
         stop_reason=run.stop_reason,
     )
@@ -321,9 +343,10 @@ def monte_carlo(
         axis="z",
     )
     if members is None:
-        destabilizing = margin.destabilizing if float(margin.margin) < 1.0 else None
+        kappa = float(margin.margin)
+        destabilizing = margin.destabilizing if kappa < 1.0 else None
         members = box_members(
-            operator_box, environment_box, samples, seed, destabilizing, vertices=vertices
+            operator_box, environment_box, samples, seed, destabilizing, kappa, vertices=vertices
         )
     with ThreadPoolExecutor(max_workers=workers) as pool:
         runs = tuple(

@@ -450,8 +450,9 @@ def _monte_carlo_section(results: list[MonteCarloResult]) -> str:
         "\n## Monte Carlo against the certificate (`compliant simulate montecarlo`)\n\n"
         "Impact runs of the set-up above with the operator (m_o, c_o, k_o) and the surface "
         "(m_e at the tool, Kelvin–Voigt c_e, k_e) drawn from the human and stiff-environment "
-        "boxes of §2.5.2: uniform samples (seed 0), the 64 vertices and, for a margin below "
-        "1, the destabilizing pair the margin reports; classes as above. Counts of these "
+        "boxes of §2.5.2: uniform samples (seed 0), the 64 vertices and, for a margin κ below "
+        "1, the destabilizing pair the margin reports and its image on the box (the nominal "
+        "plus the pair's deviation over κ); classes as above. Counts of these "
         "runs only (method and what they do not show: `docs/simulate.md`).\n"
     ]
     for result in results:

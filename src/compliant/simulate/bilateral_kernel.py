@@ -147,25 +147,26 @@ Workspace = namedtuple(
 )  # fmt: skip
 
 
+@numba.njit(**_JIT)
 def workspace(n: int, gravity: NDArray) -> Workspace:
     """Scratch arrays of the derivative for an n-joint chain (``gravity``: m/s², (3,))."""
     return Workspace(
-        c=np.empty((n, 3)),
-        Iw=np.empty((n, 3, 3)),
-        M=np.empty((n, n)),
-        Jv=np.empty((n, 3)),
-        Iz=np.empty((n, 3)),
-        forces=np.empty((n, 3)),
-        moments=np.empty((n, 3)),
-        h=np.empty(n),
-        zero=np.zeros(n),
-        rhs=np.empty(n),
-        L=np.empty((n, n)),
-        y=np.empty(n),
-        ddq=np.empty(n),
-        tau=np.empty(n),
-        spring=np.empty(n),
-        gravity=-np.ascontiguousarray(gravity, dtype=float),
+        np.empty((n, 3)),
+        np.empty((n, 3, 3)),
+        np.empty((n, n)),
+        np.empty((n, 3)),
+        np.empty((n, 3)),
+        np.empty((n, 3)),
+        np.empty((n, 3)),
+        np.empty(n),
+        np.zeros(n),
+        np.empty(n),
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        -gravity,
     )
 
 
@@ -654,12 +655,7 @@ def run(m: KernelModel, x0: NDArray, n_samples: int):
     pending = np.zeros(n)
     x = x0.copy()
     has_surface = m.surface_kind != 0
-    w = Workspace(
-        np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, n)), np.empty((n, 3)),
-        np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.zeros(n),
-        np.empty(n), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-        -m.gravity,
-    )  # fmt: skip
+    w = workspace(n, m.gravity)
     active = np.zeros(1, dtype=np.bool_)
     kin = _kinematics(m, x[:n])
     hold, q_d, pending, head = _sample(m, x, kin, reg_state, buffer, head, q_d, pending)

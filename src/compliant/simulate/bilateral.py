@@ -147,12 +147,8 @@ class AdmittanceLoop:
 
     def regulators(self) -> DiscreteSystem:
         """Tustin discretization; inputs (F_o,x, F_o,y, F_o,z, −F_e,z), outputs v_d,x,y,z."""
-        systems = [
-            self.lateral.state_space(),
-            self.lateral.state_space(),
-            self.regulator_o.state_space(),
-            self.regulator_e.state_space(),
-        ]
+        lateral = self.lateral.state_space()  # the same system on x and y
+        systems = [lateral, lateral, self.regulator_o.state_space(), self.regulator_e.state_space()]
         bank = DiscreteSystem(systems, self.sample_time)
         S = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 1.0]])
         bank.C, bank.D = S @ bank.C, S @ bank.D

@@ -80,6 +80,18 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
             "on the searched frequencies and whose weighted costs are defined: stable on that "
             "grid only, not a verdict of complementary stability."
         ),
+        *(
+            [
+                "",
+                "Pruned evaluation: the margins the optimum depends on were decided "
+                f"({int(optimum['n_evaluated'].sum())} of {int(optimum['n_sets'].sum())} "
+                "parameter sets, `n_evaluated` of `n_sets` per row; `n_stable` and `n_ranked` "
+                "count among them); the others cannot beat the verified optimum or move the "
+                'normalization and are not evaluated (docs/study.md, "Pruned evaluation").',
+            ]
+            if spec.margin.evaluation == "pruned"
+            else []
+        ),
         "",
         "## Optimum per configuration, axis and structure",
         "",
@@ -88,7 +100,7 @@ def write_study_summary(results: StudyResults, out_dir: str | Path) -> list[Path
         c
         for c in (
             "configuration", "axis", "structure", "level", "global_cost", "C_beta", "C_T",
-            "C_I", "margin", "margin_lower", "n_stable", "n_ranked", "n_evaluated",
+            "C_I", "margin", "margin_lower", "n_stable", "n_ranked", "n_evaluated", "n_sets",
         )
         if c in optimum.columns
     ]  # fmt: skip

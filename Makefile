@@ -30,6 +30,7 @@ test: $(STAMP)
 demo: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/compliant reproduce kazerooni --out out
 	MPLBACKEND=Agg $(VENV)/bin/compliant reproduce amplification --out out
+	rm -rf out/study out/schedule
 	MPLBACKEND=Agg $(VENV)/bin/compliant study run studies/demo.toml --out out/study
 	MPLBACKEND=Agg $(VENV)/bin/compliant study schedule out/study --out out/schedule
 	MPLBACKEND=Agg $(VENV)/bin/compliant simulate report --out out

@@ -8,8 +8,9 @@ Each quoted block of a page of :data:`PAGES` sits between ``<!-- numbers: NAME -
 hand.
 
 - ``table_2_1`` (docs/study.md): ``studies/table_2_1.toml`` (the reference pose, z axis, the
-  three structures normalized across, one refinement level) run into ``out/docs/table_2_1`` (a
-  results store: a rerun reuses its finished units; remove it after changing the code): the
+  three structures normalized across, one refinement level) run into
+  ``out/docs/table_2_1-<digest>`` (a results store per specification: a rerun reuses its
+  finished units; remove it after changing the code): the
   ranking, each structure's optimum and its normalized criteria, next to the seed's Table 2.1.
 - ``classical_kuka`` (docs/classical.md): the classical two-port tests against the certified
   margin on the KUKA admittance map of the amplification reproduction.
@@ -41,7 +42,9 @@ BLOCK = re.compile(r"(<!-- numbers: (\w+) -->\n)(.*?)(<!-- end numbers -->)", re
 def table_2_1() -> str:
     """The Table 2.1 block: run the study, compare the structures at the reference pose."""
     spec = StudySpec.from_toml(ROOT / "studies" / "table_2_1.toml")
-    run = run_study(spec, ROOT / "out" / "docs" / "table_2_1", progress=sys.stderr)
+    # One store per specification digest: a changed study never meets an older store.
+    store = ROOT / "out" / "docs" / f"table_2_1-{spec.digest[:12]}"
+    run = run_study(spec, store, progress=sys.stderr)
     configuration = run.results.optimum["configuration"].iloc[0]
     table = controller_comparison(run.results, configuration, "z", spec.cost.weights)
     units = {s.name: s.kind.units for s in spec.structures}

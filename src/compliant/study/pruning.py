@@ -13,9 +13,11 @@ the order that decides these quantities:
    in level, then grid order, as the exhaustive ranking breaks them) until the first
    admissible one: the optimum.
 
-Every set before the decisive one in each order is evaluated, so the extremes, every global
-cost the results report and every optimum are those the exhaustive evaluation (every set's
-margin) finds, to the bit: a set's margin does not depend on the batch it is evaluated in. The
+Every set before the decisive one in each order is evaluated (its verdict decided: nominally
+unstable, a destabilizing pair on the analysis grid, or its certified margin;
+:func:`~compliant.study.evaluate_unit`), so the extremes, every global cost the results report
+and every optimum are those the exhaustive evaluation (every set's margin) finds, to the bit: a
+set's margin does not depend on the batch it is evaluated in. The
 sets after it cannot change them and are left "not evaluated". Which sets are asked for next is
 a function of the results so far only, so a resumed run asks for the same ones.
 """

@@ -1,6 +1,9 @@
-"""Shared fixtures: a small generic elastic-joint arm from a URDF, the tiny study."""
+"""Shared fixtures: a small generic elastic-joint arm from a URDF, the tiny study; the compiled
+kernels built once per session."""
 
 import io
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -8,6 +11,36 @@ import pytest
 
 from tests.arm4 import four_dof_robot
 from tests.tiny_study import TINY
+
+#: Test modules that run the compiled simulation loop, in their process or in processes they
+#: start: they wait for the session's compilation (``tests/compile_kernels.py``).
+COMPILED_USERS = ("test_simulate", "test_cli", "test_report", "test_docs_examples")
+
+
+def pytest_sessionstart(session):
+    """Compile the kernels in a process of their own while the first tests run."""
+    script = Path(__file__).with_name("compile_kernels.py")
+    process = subprocess.Popen(
+        [sys.executable, str(script)],
+        cwd=script.parents[1],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    session.config.stash[_COMPILING] = {"process": process}
+
+
+_COMPILING = pytest.StashKey[dict]()
+
+
+@pytest.fixture(autouse=True)
+def _compiled_kernels(request):
+    """Tests of :data:`COMPILED_USERS` start once the kernels are compiled."""
+    if request.module.__name__.rsplit(".", 1)[-1].startswith(COMPILED_USERS):
+        state = request.config.stash[_COMPILING]
+        if "errors" not in state:
+            state["errors"] = state["process"].communicate()[1]
+        assert state["process"].returncode == 0, f"compiling the kernels failed:\n{state['errors']}"
 
 
 @pytest.fixture(scope="session")

@@ -405,7 +405,11 @@ def run_study(
 
     Level by level (app. 2.9.2): the units of the level are planned (level 0 from the grids;
     level k from the stored results of the levels before), those not yet in the store are
-    evaluated on ``executor`` and each is written to the store as soon as it finishes. A
+    evaluated on ``executor`` and each is written to the store as soon as it finishes. With
+    ``[margin] evaluation = "pruned"`` a level's units compute the costs (the maps' blocks
+    everything), and rounds of margin units then decide the sets the optimum depends on
+    (:func:`~compliant.study.pruning.next_requests`), each round planned from the stored
+    results, so a resumed run plans the same units. A
     stored unit whose file is damaged or does not match its checksum is reported on
     ``progress`` in one line (its key, what is wrong), moved aside and computed again. Then
     the results are assembled and written to ``out/results`` (:meth:`StudyResults.save`).

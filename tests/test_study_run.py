@@ -49,10 +49,17 @@ def test_a_run_evaluates_every_unit_and_reports_progress(reference):
     assert re.search(rf"level 1: {n1}/{n1} units, [0-9.]+ units/s, elapsed \S+, ETA \S+", text)
     assert re.search(r"level 0 margins, round 1: \d+ units", text)
     assert run.unit_seconds.shape == (run.units,) and np.all(run.unit_seconds > 0)
-    # Every set once in a full or costs unit, and each set a margin unit evaluated once more.
+    # Every set once in a full or costs unit; each set a pruned evaluation decided once in a
+    # screening unit (decided there) or, left open there, once more in a margin unit.
     evaluated = sum(int((ds.evaluated == 1).sum()) for dss in run.results.datasets.values()
                     for ds in dss)  # fmt: skip
-    assert run.unit_sizes.sum() == 2 * 2 * (36 + 8) + evaluated - 36
+    kind = np.array([key.split("-")[-1][0] for key in run.unit_keys])
+    assert run.unit_sizes[np.isin(kind, ["k", "c"])].sum() == 2 * 2 * (36 + 8)
+    screen = [np.load(run.store / "units" / f"{k}.npz") for k in run.unit_keys[kind == "s"]]
+    decided = sum(int(u["evaluated"].sum()) for u in screen)
+    certified = int(run.unit_sizes[kind == "m"].sum())
+    assert 0 < certified <= run.unit_sizes[kind == "s"].sum() - decided
+    assert evaluated - 36 == decided + certified
     assert set(run.stage_seconds) == {
         "configurations",
         "level 0",

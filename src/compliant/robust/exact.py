@@ -19,6 +19,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant.robust.exact_kernel import ROUNDING, zero_possible_flat
+
 __all__ = [
     "Rectangle",
     "disks_may_meet",
@@ -50,13 +52,9 @@ def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
         return (np.abs(d.real) <= a) & (np.abs(d.imag) <= b)
 
 
-#: Relative rounding allowance of the prefilter's disk images (a few hundred ulps).
-ROUNDING = 1e-13
 
 #: Elements per block of the exact test (bounds the memory of its 16 stacked crossings).
 SEARCH_BLOCK = 1024
-#: Problems per block of :func:`zero_possible` (its prefilter's temporaries stay in cache).
-PREFILTER_BLOCK = 32768
 
 
 def _arc_crossings(
@@ -359,16 +357,18 @@ def zero_possible(
 ) -> NDArray:
     """:func:`zero_in_rectangles` run only where :func:`disks_may_meet` allows a zero.
 
+    Both steps run compiled, one problem at a time
+    (:func:`~compliant.robust.exact_kernel.zero_possible_flat`), with the same operations and
+    decisions as the numpy functions.
+
     Parameters
     ----------
     As for :func:`zero_in_rectangles`.
     """
     shape, flat = _problems(y_oo, y_ee, det_y, operator, environment)
-    out = np.zeros(flat[0].size, dtype=bool)
-    # Runs of PREFILTER_BLOCK problems keep the prefilter's temporaries in cache.
-    for start in range(0, out.size, PREFILTER_BLOCK):
-        block = [x[start : start + PREFILTER_BLOCK] for x in flat]
-        maybe = np.flatnonzero(disks_may_meet(*_as_problem(block)))
-        if maybe.size:
-            out[start + maybe] = zero_in_rectangles(*_as_problem([x[maybe] for x in block]))
-    return out.reshape(shape)
+    complex_ = (0, 1, 2, 3, 6)
+    args = [
+        np.ascontiguousarray(x, dtype=complex if i in complex_ else float)
+        for i, x in enumerate(flat)
+    ]
+    return zero_possible_flat(*args).reshape(shape)

@@ -28,6 +28,7 @@ __all__ = [
     "COST_FIELDS",
     "MARGIN_FIELDS",
     "RESULT_FIELDS",
+    "SCREEN_FIELDS",
     "WITNESS_LEVEL",
     "evaluate_unit",
 ]
@@ -53,6 +54,9 @@ MARGIN_FIELDS = (
     "critical_frequency",
     "capped_by",
 )
+#: What a screening unit returns: the :data:`MARGIN_FIELDS` (``evaluated`` True where the
+#: screening decided the set) and ``screened`` (True for every set).
+SCREEN_FIELDS = (*MARGIN_FIELDS, "screened")
 #: What a costs unit returns.
 COST_FIELDS = ("C_beta", "C_T", "C_I")
 #: The arrays of a fully evaluated set (a ``"full"`` unit returns all of them).
@@ -79,14 +83,16 @@ def evaluate_unit(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]
     """Nominal stability, robust stability margin and costs of every parameter set of a unit.
 
     A ``"full"`` unit returns all of :data:`RESULT_FIELDS`, a ``"margin"`` unit
-    :data:`MARGIN_FIELDS` and a ``"costs"`` unit :data:`COST_FIELDS`. A set's margin does not
+    :data:`MARGIN_FIELDS` (the certified search of every set), a ``"screen"`` unit
+    :data:`SCREEN_FIELDS` and a ``"costs"`` unit :data:`COST_FIELDS`. A set's margin does not
     depend on the other sets of its unit (the searches bracket each set on its own), so a set
-    evaluated in a margin unit has the same bits as in a full one. A margin unit (asked for by
-    a pruned evaluation) first decides nominal stability and tests the analysis grid for a
+    evaluated in a margin unit has the same bits as in a full one. A screening unit (asked for
+    by a pruned evaluation) decides nominal stability and tests the analysis grid for a
     destabilizing pair of the boxes scaled by :data:`WITNESS_LEVEL`; a set with such a pair is
     not complementary stable — its ``margin`` and ``margin_lower`` are NaN, ``margin_upper``
-    is :data:`WITNESS_LEVEL` and ``critical_frequency`` the pair's frequency — and only the
-    others get the certified search.
+    is :data:`WITNESS_LEVEL` and ``critical_frequency`` the pair's frequency. The sets it
+    leaves open (nominally stable, no pair found) are ``evaluated`` False: only their
+    certified search, in a margin unit, decides them.
 
     The operator regulator G_o has the unit's parameters (β_o = 1 in its gain) and the
     environment regulator is G_e = G_o/β with β = ``spec.amplification`` (§2.5.2). The margin
@@ -142,7 +148,9 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
         twoport = _twoport(spec, q, unit)
         out.update(_margins(spec, twoport, unit.size, unit.axis))
     elif unit.kind == "margin":
-        out.update(_decided_margins(spec, q, unit))
+        out.update(_margins(spec, _twoport(spec, q, unit), unit.size, unit.axis))
+    elif unit.kind == "screen":
+        out.update(_screened(spec, q, unit))
     if unit.kind in ("full", "costs"):
         twoport = twoport if unit.kind == "full" else _twoport(spec, q, unit)
         out.update(
@@ -159,9 +167,9 @@ def _evaluate(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
     return out
 
 
-def _decided_margins(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
-    """The :data:`MARGIN_FIELDS` of a margin unit: nominal stability and the grid's
-    destabilizing pairs first, the certified margin for the sets they leave open."""
+def _screened(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArray]:
+    """The :data:`SCREEN_FIELDS` of a screening unit: nominal stability and the grid's
+    destabilizing pairs; the sets they leave open are not evaluated."""
     stable, witness = destabilizing_grid_frequency(
         _twoport(spec, q, unit),
         spec.operator,
@@ -174,15 +182,14 @@ def _decided_margins(spec: StudySpec, q: NDArray, unit: Unit) -> dict[str, NDArr
     n = unit.size
     out = _unstable(n)
     decided = stable & ~np.isnan(witness)
-    out["nominal_stable"] = stable.copy()
+    out["nominal_stable"] = decided.copy()
     out["margin_upper"][decided] = WITNESS_LEVEL
     out["critical_frequency"][decided] = witness[decided]
-    out["capped_by"][stable] = CAPPED_BY.index(str(CappedBy.CROSSING))
-    rows = np.flatnonzero(stable & np.isnan(witness))
-    if rows.size:
-        found = _margins(spec, _twoport(spec, q, unit, rows), rows.size, unit.axis)
-        for name, values in found.items():
-            out[name][rows] = values
+    out["capped_by"][decided] = CAPPED_BY.index(str(CappedBy.CROSSING))
+    undecided = stable & np.isnan(witness)
+    out["evaluated"] = ~undecided
+    out["capped_by"][undecided] = -1
+    out["screened"] = np.ones(n, dtype=bool)
     return out
 
 

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from compliant._threads import single_threaded
 from compliant.errors import CorruptUnitError, ParameterError
-from compliant.study.evaluate import MARGIN_FIELDS, evaluate_unit
+from compliant.study.evaluate import MARGIN_FIELDS, SCREEN_FIELDS, evaluate_unit
 from compliant.study.progress import Progress, format_duration
 from compliant.study.pruning import next_requests
 from compliant.study.results import StudyResults, assemble
@@ -309,6 +309,7 @@ def _gather(
     params = {k: np.concatenate([u.parameters[k] for u in units]) for k in units[0].parameters}
     if "evaluated" not in block:
         block.update(_not_evaluated(next(iter(params.values())).size))
+    block["screened"] = block["evaluated"].copy()
     return params, block, seconds
 
 
@@ -342,8 +343,9 @@ def _margin_units(
     blocks: dict[BlockKey, tuple[dict[str, NDArray], Block]],
     counters: dict[BlockKey, int],
 ) -> list[Unit]:
-    """The margin units a pruned evaluation asks for next, over levels 0 … ``level``
-    (:func:`~compliant.study.pruning.next_requests` at every configuration and axis)."""
+    """The screening and margin units a pruned evaluation asks for next, over levels
+    0 … ``level`` (:func:`~compliant.study.pruning.next_requests` at every configuration and
+    axis)."""
     units = []
     for c in range(n_configurations):
         for a in spec.axes:
@@ -355,24 +357,25 @@ def _margin_units(
             requests = next_requests(
                 groups, spec.cost.weights, spec.cost.normalization, spec.margin.search
             )
-            for (s, b), positions in sorted(requests.items()):
-                key = keys[s][b]
-                params = blocks[key][0]
-                chunk = counters.get(key, 0)
-                counters[key] = chunk + 1
-                units.append(
-                    Unit(
-                        level=key[0],
-                        structure=s,
-                        configuration=c,
-                        axis=a,
-                        chunk=chunk,
-                        start=0,
-                        parameters={k: v[positions] for k, v in params.items()},
-                        kind="margin",
-                        indices=positions,
+            for kind, asked in (("screen", requests.screen), ("margin", requests.certify)):
+                for (s, b), positions in sorted(asked.items()):
+                    key = keys[s][b]
+                    params = blocks[key][0]
+                    chunk = counters.get(key, 0)
+                    counters[key] = chunk + 1
+                    units.append(
+                        Unit(
+                            level=key[0],
+                            structure=s,
+                            configuration=c,
+                            axis=a,
+                            chunk=chunk,
+                            start=0,
+                            parameters={k: v[positions] for k, v in params.items()},
+                            kind=kind,  # type: ignore[arg-type]
+                            indices=positions,
+                        )
                     )
-                )
     return units
 
 
@@ -511,7 +514,7 @@ def run_study(
                     for u in units:
                         block = blocks[(u.level, u.structure, u.configuration, u.axis)][1]
                         result = stored[u.key]
-                        for name in MARGIN_FIELDS:
+                        for name in SCREEN_FIELDS if u.kind == "screen" else MARGIN_FIELDS:
                             block[name][u.positions] = result[name]
                         seconds.append(float(result["seconds"]))
                         sizes.append(u.size)

@@ -20,26 +20,47 @@ and every optimum are those the exhaustive evaluation (every set's margin) finds
 set's margin does not depend on the batch it is evaluated in. The
 sets after it cannot change them and are left "not evaluated". Which sets are asked for next is
 a function of the results so far only, so a resumed run asks for the same ones.
+
+A set is decided in two steps of different cost. Its screening (nominal stability and a
+destabilizing pair on the analysis grid) is cheap and decides most sets that are not
+admissible; the certified search decides the others and costs a hundred screenings. So an
+order is screened in batches, and the sets a screening leaves open are certified in order, a
+few at a time: the first open set of an order is most often admissible and ends it, and the
+open sets behind it are then never certified.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from compliant.study.scoring import COSTS, Block, admissible, normalized_parts, weighted_total
 
-__all__ = ["FIRST_BATCH", "Requests", "next_requests"]
+__all__ = ["FIRST_BATCH", "FIRST_CERTIFIED", "Asked", "Requests", "next_requests"]
 
-#: Sets asked for at once by a search that has evaluated none of its order yet; a search asks
-#: for as many more as it has evaluated, so long searches take few rounds.
+#: Sets an order asks to screen at once while it has screened none; it asks for as many more
+#: as it has screened, so long orders take few rounds.
 FIRST_BATCH = 64
+#: Open sets an order asks to certify at once while it has certified none; it asks for as
+#: many more as it has certified.
+FIRST_CERTIFIED = 1
 
 #: (structure, block index in its group) → positions in that block's flattened grid.
 Requests = dict[tuple[str, int], NDArray]
+
+
+class Asked(NamedTuple):
+    """The sets to evaluate next: to screen, and (screened and left open) to certify."""
+
+    screen: Requests
+    certify: Requests
+
+    def __bool__(self) -> bool:
+        return bool(self.screen or self.certify)
 
 
 @dataclass(frozen=True)
@@ -50,7 +71,9 @@ class _Scope:
     block: NDArray  # block index within its structure's group (level order)
     position: NDArray  # position in that block's grid
     costs: dict[str, NDArray]  # |C_i|
-    evaluated: NDArray
+    evaluated: NDArray  # verdict decided
+    screened: NDArray  # screened (decided, or left open for the certified search)
+    searched: NDArray  # decided by the certified search
     admissible: NDArray
 
 
@@ -58,7 +81,8 @@ def _scope(
     groups: Mapping[str, Sequence[Block]], names: Sequence[str], weights: NDArray, search: str
 ) -> _Scope:
     parts: dict[str, list[NDArray]] = {
-        k: [] for k in ("structure", "block", "position", "evaluated", "admissible")
+        k: []
+        for k in ("structure", "block", "position", "evaluated", "screened", "searched", "admissible")
     }
     costs: dict[str, list[NDArray]] = {k: [] for k in COSTS}
     for si, name in enumerate(names):
@@ -72,7 +96,11 @@ def _scope(
             parts["structure"].append(np.full(pos.size, si))
             parts["block"].append(np.full(pos.size, bi))
             parts["position"].append(pos)
-            parts["evaluated"].append(np.asarray(block["evaluated"], dtype=bool)[pos])
+            evaluated = np.asarray(block["evaluated"], dtype=bool)
+            parts["evaluated"].append(evaluated[pos])
+            parts["screened"].append(np.asarray(block.get("screened", evaluated), dtype=bool)[pos])
+            lower = np.asarray(block["margin_lower"], dtype=float)
+            parts["searched"].append((evaluated & np.isfinite(lower))[pos])
             parts["admissible"].append(admissible(block, search)[pos])
             for k in COSTS:
                 costs[k].append(c[k][pos])
@@ -83,22 +111,36 @@ def _scope(
         position=cat["position"],
         costs={k: np.concatenate(v) for k, v in costs.items()},
         evaluated=cat["evaluated"],
+        screened=cat["screened"] | cat["evaluated"],
+        searched=cat["searched"],
         admissible=cat["admissible"],
     )
 
 
-def _walk(order: NDArray, scope: _Scope) -> tuple[NDArray, int | None]:
-    """The unevaluated sets before the first admissible one of ``order`` (at most as many as
-    a batch) and that set, or None while some set before it is unevaluated or none is
-    admissible."""
+def _walk(order: NDArray, scope: _Scope) -> tuple[NDArray, NDArray, int | None]:
+    """What ``order`` needs next: the sets to screen and to certify before its first
+    admissible set, and that set (None while some set before it is undecided or none is
+    admissible).
+
+    While sets before the first admissible one are screened and open, the first of them are
+    certified (at least :data:`FIRST_CERTIFIED`, as many as are certified there already) and
+    nothing more is screened: the first one that is admissible ends the order. Otherwise the
+    next unscreened sets are screened (at least :data:`FIRST_BATCH`, as many as are screened
+    there already).
+    """
     adm = scope.admissible[order]
     first = int(np.argmax(adm)) if adm.any() else order.size
     prefix = order[:first]
-    pending = prefix[~scope.evaluated[prefix]]
-    if pending.size:
-        done = int(np.count_nonzero(scope.evaluated[prefix]))
-        return pending[: max(FIRST_BATCH, done)], None
-    return pending, (int(order[first]) if first < order.size else None)
+    undecided = prefix[~scope.evaluated[prefix]]
+    none = undecided[:0]
+    if not undecided.size:
+        return none, none, (int(order[first]) if first < order.size else None)
+    screened = scope.screened[undecided]
+    if screened.any():
+        certified = int(np.count_nonzero(scope.searched[prefix]))
+        return none, undecided[screened][: max(FIRST_CERTIFIED, certified)], None
+    done = int(np.count_nonzero(scope.screened[prefix]))
+    return undecided[: max(FIRST_BATCH, done)], none, None
 
 
 def next_requests(
@@ -106,14 +148,16 @@ def next_requests(
     weights: Sequence[float],
     normalization: str,
     search: str,
-) -> Requests:
+) -> Asked:
     """The sets whose margins are needed next at one configuration and axis.
 
     Parameters
     ----------
     groups : mapping of str to sequence of blocks
-        Structure name → its blocks in level order, each with the costs of every set and
-        ``evaluated`` (bool) with the margin fields where it is True.
+        Structure name → its blocks in level order, each with the costs of every set,
+        ``evaluated`` (bool: verdict decided) with the margin fields where it is True and
+        ``screened`` (bool, optional: screened, decided or left open; ``evaluated`` if
+        absent).
     weights : sequence of float
         w of eq. 2.26.
     normalization : {"structure", "across"}
@@ -123,31 +167,33 @@ def next_requests(
 
     Returns
     -------
-    dict of (str, int) to ndarray of int
-        (structure, block index) → sorted positions to evaluate; empty when every optimum,
-        and the normalization it rests on, is verified.
+    Asked
+        The sets to screen and the (screened, open) sets to certify, each as (structure,
+        block index) → sorted positions; both empty when every optimum, and the
+        normalization it rests on, is verified.
     """
     w = np.asarray(weights, dtype=float)
     names = list(groups)
     scopes = [names] if normalization == "across" else [[s] for s in names]
-    wanted: list[tuple[_Scope, list[str], NDArray]] = []
+    wanted: list[tuple[_Scope, list[str], NDArray, NDArray]] = []
     for scope_names in scopes:
         scope = _scope(groups, scope_names, w, search)
         lo: dict[str, float] = {}
         hi: dict[str, float] = {}
-        pending = []
+        screen: list[NDArray] = []
+        certify: list[NDArray] = []
         for k in COSTS:
             valid = np.flatnonzero(np.isfinite(scope.costs[k]))
             c = scope.costs[k][valid]
             for sign, bound in ((1.0, lo), (-1.0, hi)):
                 order = valid[np.argsort(sign * c, kind="stable")]
-                ask, found = _walk(order, scope)
-                pending.append(ask)
+                to_screen, to_certify, found = _walk(order, scope)
+                screen.append(to_screen)
+                certify.append(to_certify)
                 if found is not None:
                     bound[k] = float(scope.costs[k][found])
-        asked = np.concatenate(pending)
-        if asked.size:  # extremes still open
-            wanted.append((scope, scope_names, asked))
+        if any(a.size for a in (*screen, *certify)):  # extremes still open
+            wanted.append((scope, scope_names, np.concatenate(screen), np.concatenate(certify)))
             continue
         weighted = [k for k, wk in zip(COSTS, w, strict=True) if wk > 0]
         if any(k not in lo for k in weighted):
@@ -160,12 +206,21 @@ def next_requests(
         for si in range(len(scope_names)):
             rows = np.flatnonzero((scope.structure == si) & np.isfinite(total))
             order = rows[np.lexsort((scope.position[rows], scope.block[rows], total[rows]))]
-            ask, _ = _walk(order, scope)
-            pending.append(ask)
-        wanted.append((scope, scope_names, np.concatenate(pending)))
-    out: Requests = {}
-    for scope, scope_names, asked in wanted:
-        for i in np.unique(asked):
+            to_screen, to_certify, _ = _walk(order, scope)
+            screen.append(to_screen)
+            certify.append(to_certify)
+        wanted.append((scope, scope_names, np.concatenate(screen), np.concatenate(certify)))
+    return Asked(
+        screen=_requests((scope, names, s) for scope, names, s, _ in wanted),
+        certify=_requests((scope, names, c) for scope, names, _, c in wanted),
+    )
+
+
+def _requests(asked: Iterable[tuple[_Scope, list[str], NDArray]]) -> Requests:
+    """Rows of scopes as (structure, block index) → sorted positions."""
+    out: dict[tuple[str, int], list[int]] = {}
+    for scope, scope_names, rows in asked:
+        for i in np.unique(rows):
             key = (scope_names[scope.structure[i]], int(scope.block[i]))
-            out.setdefault(key, []).append(int(scope.position[i]))  # type: ignore[arg-type]
+            out.setdefault(key, []).append(int(scope.position[i]))
     return {k: np.array(sorted(v), dtype=np.int64) for k, v in out.items()}

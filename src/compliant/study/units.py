@@ -3,8 +3,9 @@
 A unit is one configuration × one axis × one structure × one chunk of that structure's
 parameter grid at one refinement level; :func:`~compliant.study.evaluate_unit` evaluates it in
 one vectorized call. A unit computes everything of its sets (``kind="full"``), their costs
-only (``"costs"``) or their margins only (``"margin"``: the sets a pruned evaluation asks
-for, anywhere in the grid, with their positions in ``indices``). Level 0 uses the structures'
+only (``"costs"``), their margins only (``"margin"``: the sets a pruned evaluation asks
+for, anywhere in the grid, with their positions in ``indices``) or the cheap part of the
+margin that can decide a set without the certified search (``"screen"``, likewise). Level 0 uses the structures'
 grids. The grid of level k ≥ 1 at a
 configuration and axis is a deterministic function of the results of levels 0 … k − 1 there
 (:func:`refined_grid`), so a resumed run plans exactly the units an uninterrupted one would.
@@ -48,10 +49,11 @@ class Unit:
         Position of the chunk's first parameter set in the flattened grid.
     parameters : dict of str to ndarray
         Parameter name → values, shape (size,): the chunk's parameter sets.
-    kind : {"full", "costs", "margin"}
-        What is evaluated: everything, the costs, or the margins.
+    kind : {"full", "costs", "margin", "screen"}
+        What is evaluated: everything, the costs, the margins, or the screening of the
+        margins (nominal stability and a destabilizing pair on the analysis grid).
     indices : ndarray of int, optional
-        A margin unit's positions in the flattened grid (its sets in that order); a
+        A margin or screening unit's positions in the flattened grid (its sets in that order); a
         ``"full"`` or ``"costs"`` unit holds the positions ``start`` … ``start + size − 1``.
     """
 
@@ -62,14 +64,15 @@ class Unit:
     chunk: int
     start: int
     parameters: dict[str, NDArray]
-    kind: Literal["full", "costs", "margin"] = "full"
+    kind: Literal["full", "costs", "margin", "screen"] = "full"
     indices: NDArray | None = None
 
     @property
     def key(self) -> str:
         """Unique, file-name-safe name of the unit, e.g. ``L0-admittance-c003-z-k0002``
-        (``-c0002`` for a costs unit, ``-m0002`` for a margin unit)."""
-        tag = {"full": "k", "costs": "c", "margin": "m"}[self.kind]
+        (``-c0002`` for a costs unit, ``-m0002`` for a margin unit, ``-s0002`` for a
+        screening unit)."""
+        tag = {"full": "k", "costs": "c", "margin": "m", "screen": "s"}[self.kind]
         return (
             f"L{self.level}-{self.structure}-c{self.configuration:03d}-{self.axis}"
             f"-{tag}{self.chunk:04d}"

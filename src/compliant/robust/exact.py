@@ -52,7 +52,6 @@ def _inside(z: NDArray, center: NDArray, a: NDArray, b: NDArray) -> NDArray:
         return (np.abs(d.real) <= a) & (np.abs(d.imag) <= b)
 
 
-
 #: Elements per block of the exact test (bounds the memory of its 16 stacked crossings).
 SEARCH_BLOCK = 1024
 

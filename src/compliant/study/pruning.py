@@ -82,7 +82,15 @@ def _scope(
 ) -> _Scope:
     parts: dict[str, list[NDArray]] = {
         k: []
-        for k in ("structure", "block", "position", "evaluated", "screened", "searched", "admissible")
+        for k in (
+            "structure",
+            "block",
+            "position",
+            "evaluated",
+            "screened",
+            "searched",
+            "admissible",
+        )
     }
     costs: dict[str, list[NDArray]] = {k: [] for k in COSTS}
     for si, name in enumerate(names):

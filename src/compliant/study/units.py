@@ -7,7 +7,8 @@ only (``"costs"``), their margins only (``"margin"``: the sets a pruned evaluati
 for, anywhere in the grid, with their positions in ``indices``) or the cheap part of the
 margin that can decide a set without the certified search (``"screen"``, likewise). Level 0
 uses the structures' grids. The grid of level k ≥ 1 at a configuration and axis is a
-deterministic function of the results of levels 0 … k − 1 there (:func:`refined_grid`), so a resumed run plans exactly the units an uninterrupted one would.
+deterministic function of the results of levels 0 … k − 1 there (:func:`refined_grid`), so a
+resumed run plans exactly the units an uninterrupted one would.
 """
 
 from __future__ import annotations

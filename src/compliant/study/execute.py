@@ -31,7 +31,7 @@ from compliant._threads import single_threaded
 from compliant.errors import CorruptUnitError, ParameterError
 from compliant.study.evaluate import MARGIN_FIELDS, SCREEN_FIELDS, evaluate_unit
 from compliant.study.progress import Progress, format_duration
-from compliant.study.pruning import next_requests
+from compliant.study.pruning import Orders, next_requests
 from compliant.study.results import StudyResults, assemble
 from compliant.study.scoring import Block
 from compliant.study.spec import StudySpec
@@ -285,6 +285,11 @@ class StudyRun:
     unit_keys: NDArray
 
 
+#: Time per parameter set of each kind of unit, relative to a screening (orders of magnitude of
+#: ``bench/bench_study.py``'s stages): the order in which a round's units are started.
+RELATIVE_COST = {"costs": 0.1, "screen": 1.0, "full": 5.0, "margin": 100.0}
+
+
 def _not_evaluated(n: int) -> dict[str, NDArray]:
     """The margin fields of sets whose margins are not (yet) computed."""
     out: dict[str, NDArray] = {}
@@ -325,7 +330,11 @@ def _evaluate_units(
     """Results of ``units``: those the store holds intact, the others evaluated on
     ``executor`` and each written to the store as it finishes; and how many were reused."""
     stored = _reusable(store, units, report)
-    todo = [u for u in units if u.key not in stored]
+    # Longest first, so that a round does not end with one core busy and the others idle.
+    todo = sorted(
+        (u for u in units if u.key not in stored),
+        key=lambda u: -u.size * RELATIVE_COST[u.kind],
+    )
     report.start(label, len(units), len(units) - len(todo))
     tasks = [(spec, configurations[u.configuration][1], u) for u in todo]
     for i, (result, elapsed) in executor.map_unordered(timed_evaluate, tasks):
@@ -342,6 +351,7 @@ def _margin_units(
     n_configurations: int,
     blocks: dict[BlockKey, tuple[dict[str, NDArray], Block]],
     counters: dict[BlockKey, int],
+    orders: dict[tuple[int, str], Orders],
 ) -> list[Unit]:
     """The screening and margin units a pruned evaluation asks for next, over levels
     0 … ``level`` (:func:`~compliant.study.pruning.next_requests` at every configuration and
@@ -355,7 +365,11 @@ def _margin_units(
             }
             groups = {s: [blocks[k][1] for k in ks] for s, ks in keys.items()}
             requests = next_requests(
-                groups, spec.cost.weights, spec.cost.normalization, spec.margin.search
+                groups,
+                spec.cost.weights,
+                spec.cost.normalization,
+                spec.margin.search,
+                orders.setdefault((c, a), Orders()),
             )
             for kind, asked in (("screen", requests.screen), ("margin", requests.certify)):
                 for (s, b), positions in sorted(asked.items()):
@@ -460,6 +474,7 @@ def run_study(
             )
             pruned = spec.margin.evaluation == "pruned"
             counters: dict[BlockKey, int] = {}
+            orders: dict[tuple[int, str], Orders] = {}
             for level in range(spec.refinement.levels + 1):
                 t_level = time.perf_counter()
                 grids = _plan(spec, level, len(configurations), blocks)
@@ -497,7 +512,9 @@ def run_study(
                     continue
                 t_margins = time.perf_counter()
                 for round_ in count(1):
-                    units = _margin_units(spec, level, len(configurations), blocks, counters)
+                    units = _margin_units(
+                        spec, level, len(configurations), blocks, counters, orders
+                    )
                     if not units:
                         break
                     stored, reused = _evaluate_units(

@@ -31,16 +31,19 @@ open sets behind it are then never certified.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from functools import partial
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from compliant.study.scoring import COSTS, Block, admissible, normalized_parts, weighted_total
 
-__all__ = ["FIRST_BATCH", "FIRST_CERTIFIED", "Asked", "Requests", "next_requests"]
+__all__ = ["FIRST_BATCH", "FIRST_CERTIFIED", "Asked", "Orders", "Requests", "next_requests"]
+
+_T = TypeVar("_T")
 
 #: Sets an order asks to screen at once while it has screened none; it asks for as many more
 #: as it has screened, so long orders take few rounds.
@@ -77,21 +80,31 @@ class _Scope:
     admissible: NDArray
 
 
-def _scope(
-    groups: Mapping[str, Sequence[Block]], names: Sequence[str], weights: NDArray, search: str
-) -> _Scope:
-    parts: dict[str, list[NDArray]] = {
-        k: []
-        for k in (
-            "structure",
-            "block",
-            "position",
-            "evaluated",
-            "screened",
-            "searched",
-            "admissible",
-        )
-    }
+class Orders:
+    """What the orders of one configuration and axis rest on, computed once per level.
+
+    The candidate sets of a scope and their cost orders depend on the costs only, and a
+    structure's order in global cost on the normalization too, which does not change once
+    found: none depends on the margins a round adds, so a run keeps one :class:`Orders` per
+    configuration and axis across its rounds (a resumed run computes the same ones again).
+    """
+
+    def __init__(self) -> None:
+        self._cache: dict[tuple, object] = {}
+
+    def get(self, key: tuple, compute: Callable[[], _T]) -> _T:
+        """The value of ``key``, computed on first use."""
+        if key not in self._cache:
+            self._cache[key] = compute()
+        return self._cache[key]  # type: ignore[return-value]
+
+
+def _candidates(
+    groups: Mapping[str, Sequence[Block]], names: Sequence[str], weights: NDArray
+) -> tuple[NDArray, NDArray, NDArray, dict[str, NDArray]]:
+    """(structure, block, position, |C_i|) of the sets of a scope with every weighted cost
+    finite, flattened over its blocks."""
+    parts: list[list[NDArray]] = [[], [], []]
     costs: dict[str, list[NDArray]] = {k: [] for k in COSTS}
     for si, name in enumerate(names):
         for bi, block in enumerate(groups[name]):
@@ -101,23 +114,43 @@ def _scope(
                 if w > 0:
                     ok &= np.isfinite(c[k])
             pos = np.flatnonzero(ok)
-            parts["structure"].append(np.full(pos.size, si))
-            parts["block"].append(np.full(pos.size, bi))
-            parts["position"].append(pos)
-            evaluated = np.asarray(block["evaluated"], dtype=bool)
-            parts["evaluated"].append(evaluated[pos])
-            parts["screened"].append(np.asarray(block.get("screened", evaluated), dtype=bool)[pos])
-            lower = np.asarray(block["margin_lower"], dtype=float)
-            parts["searched"].append((evaluated & np.isfinite(lower))[pos])
-            parts["admissible"].append(admissible(block, search)[pos])
+            parts[0].append(np.full(pos.size, si))
+            parts[1].append(np.full(pos.size, bi))
+            parts[2].append(pos)
             for k in COSTS:
                 costs[k].append(c[k][pos])
-    cat = {k: np.concatenate(v) for k, v in parts.items()}
+    structure, block, position = (np.concatenate(p) for p in parts)
+    return structure, block, position, {k: np.concatenate(v) for k, v in costs.items()}
+
+
+def _scope(
+    groups: Mapping[str, Sequence[Block]],
+    names: Sequence[str],
+    weights: NDArray,
+    search: str,
+    orders: Orders,
+    key: tuple,
+) -> _Scope:
+    structure, block, position, costs = orders.get(
+        (*key, "candidates"), lambda: _candidates(groups, names, weights)
+    )
+    dynamic: dict[str, list[NDArray]] = {k: [] for k in ("evaluated", "screened", "searched")}
+    dynamic["admissible"] = []
+    for si, name in enumerate(names):
+        for bi, b in enumerate(groups[name]):
+            pos = position[(structure == si) & (block == bi)]
+            evaluated = np.asarray(b["evaluated"], dtype=bool)
+            lower = np.asarray(b["margin_lower"], dtype=float)
+            dynamic["evaluated"].append(evaluated[pos])
+            dynamic["screened"].append(np.asarray(b.get("screened", evaluated), dtype=bool)[pos])
+            dynamic["searched"].append((evaluated & np.isfinite(lower))[pos])
+            dynamic["admissible"].append(admissible(b, search)[pos])
+    cat = {k: np.concatenate(v) for k, v in dynamic.items()}
     return _Scope(
-        structure=cat["structure"],
-        block=cat["block"],
-        position=cat["position"],
-        costs={k: np.concatenate(v) for k, v in costs.items()},
+        structure=structure,
+        block=block,
+        position=position,
+        costs=costs,
         evaluated=cat["evaluated"],
         screened=cat["screened"] | cat["evaluated"],
         searched=cat["searched"],
@@ -156,6 +189,7 @@ def next_requests(
     weights: Sequence[float],
     normalization: str,
     search: str,
+    orders: Orders | None = None,
 ) -> Asked:
     """The sets whose margins are needed next at one configuration and axis.
 
@@ -172,6 +206,9 @@ def next_requests(
         The scope of C_min and C_max (eqs. 2.27–2.28 or 2.30–2.31).
     search : str
         The margin search (:func:`~compliant.study.scoring.admissible`).
+    orders : Orders, optional
+        The orders of this configuration and axis from the rounds before (filled here); new
+        ones by default.
 
     Returns
     -------
@@ -181,20 +218,22 @@ def next_requests(
         normalization it rests on, is verified.
     """
     w = np.asarray(weights, dtype=float)
+    orders = Orders() if orders is None else orders
     names = list(groups)
     scopes = [names] if normalization == "across" else [[s] for s in names]
     wanted: list[tuple[_Scope, list[str], NDArray, NDArray]] = []
     for scope_names in scopes:
-        scope = _scope(groups, scope_names, w, search)
+        # The scope's blocks (their sizes) identify it: a refinement level adds blocks.
+        key = (tuple(tuple(np.size(b[COSTS[0]]) for b in groups[n]) for n in scope_names),)
+        key = (tuple(scope_names), *key)
+        scope = _scope(groups, scope_names, w, search, orders, key)
         lo: dict[str, float] = {}
         hi: dict[str, float] = {}
         screen: list[NDArray] = []
         certify: list[NDArray] = []
         for k in COSTS:
-            valid = np.flatnonzero(np.isfinite(scope.costs[k]))
-            c = scope.costs[k][valid]
             for sign, bound in ((1.0, lo), (-1.0, hi)):
-                order = valid[np.argsort(sign * c, kind="stable")]
+                order = orders.get((*key, k, sign), partial(_cost_order, scope.costs[k], sign))
                 to_screen, to_certify, found = _walk(order, scope)
                 screen.append(to_screen)
                 certify.append(to_certify)
@@ -211,9 +250,9 @@ def next_requests(
         total = weighted_total(
             {k: normalized_parts(scope.costs[k], lo[k], hi[k]) for k in weighted}, w
         )
+        bounds = tuple((lo[k], hi[k]) for k in weighted)
         for si in range(len(scope_names)):
-            rows = np.flatnonzero((scope.structure == si) & np.isfinite(total))
-            order = rows[np.lexsort((scope.position[rows], scope.block[rows], total[rows]))]
+            order = orders.get((*key, "total", si, bounds), partial(_total_order, scope, total, si))
             to_screen, to_certify, _ = _walk(order, scope)
             screen.append(to_screen)
             certify.append(to_certify)
@@ -222,6 +261,19 @@ def next_requests(
         screen=_requests((scope, names, s) for scope, names, s, _ in wanted),
         certify=_requests((scope, names, c) for scope, names, _, c in wanted),
     )
+
+
+def _cost_order(cost: NDArray, sign: float) -> NDArray:
+    """The rows with a finite cost, in increasing (sign 1) or decreasing (−1) cost."""
+    valid = np.flatnonzero(np.isfinite(cost))
+    return valid[np.argsort(sign * cost[valid], kind="stable")]
+
+
+def _total_order(scope: _Scope, total: NDArray, structure: int) -> NDArray:
+    """A structure's rows with a finite global cost, in increasing cost (ties in level, then
+    grid order, as the exhaustive ranking breaks them)."""
+    rows = np.flatnonzero((scope.structure == structure) & np.isfinite(total))
+    return rows[np.lexsort((scope.position[rows], scope.block[rows], total[rows]))]
 
 
 def _requests(asked: Iterable[tuple[_Scope, list[str], NDArray]]) -> Requests:

@@ -245,7 +245,12 @@ def main() -> None:
     print(f"\n## full.toml as shipped (pruned evaluation, {run.executor})\n")
     print(f"- full study: {wall:.1f} s wall ({wall / baseline:.3f} of the exhaustive estimate)")
     print(f"- stages: {_stages(run)}")
-    kinds = {"k": "full (the maps)", "c": "costs", "m": "margins"}
+    kinds = {
+        "k": "full (the maps)",
+        "c": "costs",
+        "s": "screening (nominal stability, grid pairs)",
+        "m": "certified margins (open sets)",
+    }
     print("\n| units | count | parameter sets | CPU s | µs per set |\n|---|---|---|---|---|")
     for tag, label in kinds.items():
         keys = [k for k in run.unit_keys if k.rsplit("-", 1)[1].startswith(tag)]

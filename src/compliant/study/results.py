@@ -55,7 +55,10 @@ FLAGS = (
 VERDICTS = (*(str(v) for v in Verdict), NOT_EVALUATED)
 
 _ATTRS: dict[str, dict[str, str]] = {
-    "evaluated": {"long_name": "margin computed (false: not needed for the optimum, pruned)"},
+    "evaluated": {
+        "long_name": "verdict decided, by screening or certified margin (false: not needed "
+        "for the optimum, pruned)"
+    },
     "nominal_stable": {"long_name": "nominal coupled loop stable (closed-loop poles)"},
     "certified": {"long_name": "certified margin search closed (on the band of band_closed)"},
     "band_closed": {"long_name": "the margin's verdict covers all frequencies (0, inf)"},

@@ -4,8 +4,9 @@ A study evaluates the costs of millions of parameter sets on one robot. In numpy
 a dozen passes over (sets × samples) arrays; these numba kernels make one pass per parameter
 set without temporaries, with the arithmetic of :func:`~compliant.twoport.amplification_cost`,
 :func:`~compliant.twoport.transparency_cost` and :func:`~compliant.twoport.itae` (sums in
-sample order: the results agree with those functions to rounding, ~1e-15 relative,
-``tests/test_twoport_kernels.py``). They are compiled once per machine (numba's cache).
+sample order, moduli as √(x² + y²): the results agree with those functions to rounding,
+~1e-15 relative, ``tests/test_twoport_kernels.py``). They are compiled once per machine
+(numba's cache).
 """
 
 from __future__ import annotations
@@ -32,6 +33,13 @@ def rational_response(num: NDArray, den: NDArray, s: NDArray) -> NDArray:
                 d = d * s[i] + c
             out[p, i] = complex(np.inf, 0.0) if d == 0 else n / d
     return out
+
+
+@numba.njit(cache=True, inline="always")
+def _modulus(z: complex) -> float:
+    """|z| as √(x² + y²): a quarter of the time of ``hypot``, which guards against overflow
+    and underflow the two-port's entries (|Y| ≪ 10¹⁵⁰) never reach; within an ulp of it."""
+    return np.sqrt(z.real * z.real + z.imag * z.imag)
 
 
 @numba.njit(cache=True)
@@ -67,13 +75,14 @@ def frequency_costs(
             yoe = y0[i, 0, 1] + n[i, 0] * g_e[p, i]
             yeo = y0[i, 1, 0] + n[i, 1] * g_o[p, i]
             yee = y0[i, 1, 1] + n[i, 1] * g_e[p, i]
-            a_ee = abs(yee)
+            a_ee = _modulus(yee)
             if a_ee == 0.0:
                 sum_b = np.inf
                 sum_t = np.inf
             else:
-                sum_b += abs(beta - abs(yeo) / a_ee)
-                sum_t += abs(abs(yoo) - abs(yoe) * abs(yeo) / a_ee)
+                a_eo = _modulus(yeo)
+                sum_b += abs(beta - a_eo / a_ee)
+                sum_t += abs(_modulus(yoo) - _modulus(yoe) * a_eo / a_ee)
         c_beta[p] = sum_b / n_w
         c_t[p] = sum_t / n_w
     return c_beta, c_t

@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, partial
-from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -297,6 +298,27 @@ MODAL_CONDITION_LIMIT = 1e8
 MODAL_SEPARATION = 1e-4
 
 
+def _read_only(modal: _ModalPath | None) -> _ModalPath | None:
+    """``modal`` with its arrays read-only (it is shared between two-ports)."""
+    for value in vars(modal).values() if modal is not None else ():
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    return modal
+
+
+@dataclass(frozen=True)
+class _EoShared:
+    """What :meth:`TwoPort._eo_response` computes once per robot, axis and time grid."""
+
+    Ah: NDArray
+    Bh: NDArray
+    Ch: NDArray
+    y1: NDArray  # the mechanical path's step response
+    h1: NDArray  # its Laurent coefficients at s = 0
+    settles: bool  # H₂'s poles settle
+    modal: _ModalPath | None
+
+
 @dataclass(frozen=True)
 class _ModalPath:
     """H₂(s) = C_h (sI − A_h)⁻¹ B_h = Σ_i ρ_i/(s − λ_i) in modal form, for the step responses
@@ -518,8 +540,10 @@ def _positive_or_none(name: str, value: object, unit: str) -> float | None:
 
 #: Grids whose :meth:`TwoPort.basis` is kept per linearization.
 BASIS_CACHE = 8
-#: id(linearization) → (weak reference to it, {(variant, gravity, outer loop, grid): basis}).
-_BASES: dict[int, tuple[weakref.ref, dict[tuple, TwoPortBasis]]] = {}
+#: id(linearization) → (weak reference to it, {key: regulator-independent part}): the bases
+#: ((variant, gravity, outer loop, grid) → :class:`TwoPortBasis`) and the step responses'
+#: parts (:class:`_EoShared`).
+_BASES: dict[int, tuple[weakref.ref, dict[tuple, Any]]] = {}
 
 
 def _forget_bases(ident: int, _: object) -> None:
@@ -960,20 +984,27 @@ class TwoPort:
             Frequencies (rad/s), positive.
         """
         w = positive_frequencies(omega, "the seed variant has a pole at s = 0")
+        key = (self.variant, self.include_gravity_stiffness, self.outer_loop, w.tobytes())
+        return self._shared(key, lambda: self._basis(w))
+
+    def _shared(self, key: tuple, compute: Callable[[], Any]) -> Any:
+        """A regulator-independent part of this linearization, variant and outer loop, computed
+        once (:data:`BASIS_CACHE` per kind and linearization) with read-only arrays."""
         lin = self.linearization
         ident = id(lin)
         entry = _BASES.get(ident)
         if entry is None or entry[0]() is not lin:
             entry = (weakref.ref(lin, partial(_forget_bases, ident)), {})
             _BASES[ident] = entry
-        key = (self.variant, self.include_gravity_stiffness, self.outer_loop, w.tobytes())
         found = entry[1].get(key)
         if found is None:
-            found = self._basis(w)
-            for array in (found.omega, found.Y0, found.N, found.path):
-                array.setflags(write=False)
-            if len(entry[1]) >= BASIS_CACHE:
-                entry[1].pop(next(iter(entry[1])))
+            found = compute()
+            for value in vars(found).values():
+                if isinstance(value, np.ndarray):
+                    value.setflags(write=False)
+            same_kind = [k for k in entry[1] if type(entry[1][k]) is type(found)]
+            if len(same_kind) >= BASIS_CACHE:
+                entry[1].pop(same_kind[0])
             entry[1][key] = found
         return found
 
@@ -1477,12 +1508,12 @@ class TwoPort:
             out[rows] = values
         return out.reshape(shape)
 
-    def _eo_response(
-        self, k: int, t: NDArray, method: Literal["modal", "exact"], *, materialize: bool
-    ) -> _EoResponse:
-        """The step response of Y_eo on ``t`` (:meth:`step_response_eo`), with its Laurent
-        coefficients at s = 0 and whether it settles; unless ``materialize``, the sets of
-        first-order regulators on the modal path are left as their modal parts."""
+    def _eo_shared(
+        self, k: int, t: NDArray, method: Literal["modal", "exact"], q_g: int
+    ) -> _EoShared:
+        """The regulator-independent part of :meth:`_eo_response` on ``t``: H₂ (the mechanical
+        response to v_d after the path factor), the mechanical path's step response and
+        Laurent coefficients, and H₂'s modal form; ``q_g`` bounds the regulators' order."""
         n = self.linearization.n
         mech = self._mechanical_state_space()
         Am, Bm, Ce = mech.A, mech.B, mech.C[6 + k]
@@ -1496,19 +1527,36 @@ class TwoPort:
         Ah[:nm, :nm], Ah[:nm, nm:], Ah[nm:, nm:] = Am, np.outer(Bv, Cp[0]), Ap
         Bh = np.concatenate([Bv * Dp[0, 0], Bp[:, 0]])
         Ch = np.concatenate([Ce, np.zeros(npth)])
-        y1 = _step_states(Am[None], Bt[None], t)[0] @ Ce
+        orders = np.arange(-(nh + q_g), 1)  # q bounds the pole order
+        return _EoShared(
+            Ah=Ah,
+            Bh=Bh,
+            Ch=Ch,
+            y1=_step_states(Am[None], Bt[None], t)[0] @ Ce,
+            h1=laurent_coefficients(Am[None], Bt[None], Ce[None], orders)[0],
+            settles=bool(np.all(settling_poles(np.linalg.eigvals(Ah)))),
+            modal=_read_only(_ModalPath.build(Ah, Bh, Ch, t)) if method == "modal" else None,
+        )
+
+    def _eo_response(
+        self, k: int, t: NDArray, method: Literal["modal", "exact"], *, materialize: bool
+    ) -> _EoResponse:
+        """The step response of Y_eo on ``t`` (:meth:`step_response_eo`), with its Laurent
+        coefficients at s = 0 and whether it settles; unless ``materialize``, the sets of
+        first-order regulators on the modal path are left as their modal parts."""
         reg = self.regulator_o
+        q_g = max(int(np.shape(reg.polynomials()[1])[-1]) - 1, 0)
+        key = ("eo", self.variant, self.include_gravity_stiffness, self.outer_loop, k, method)
+        shared = self._shared((*key, q_g, t.tobytes()), partial(self._eo_shared, k, t, method, q_g))
+        Ah, Bh, Ch, nh = shared.Ah, shared.Bh, shared.Ch, shared.Ah.shape[0]
+        y1, h1, mech_settles, modal = shared.y1, shared.h1, shared.settles, shared.modal
+        orders = np.arange(-(nh + q_g), 1)
         size = int(np.prod(reg.batch_shape))
-        q = nh + max(int(np.shape(reg.polynomials()[1])[-1]) - 1, 0)  # bounds the pole order
-        orders = np.arange(-q, 1)
-        h1 = laurent_coefficients(Am[None], Bt[None], Ce[None], orders)[0]
         y = np.empty((size, t.size)) if materialize else None
         materialized = np.zeros(size, dtype=bool)
         pieces: list[_ModalPiece] = []
         laurent = np.empty((size, orders.size))
         settles = np.empty(size, dtype=bool)
-        mech_settles = bool(np.all(settling_poles(np.linalg.eigvals(Ah))))
-        modal = _ModalPath.build(Ah, Bh, Ch, t) if method == "modal" else None
         for group in reg.realization_groups():
             U, r = group.A.shape[0], group.A.shape[-1]
             rows, inv = group.index, group.inverse

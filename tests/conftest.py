@@ -33,10 +33,21 @@ def pytest_sessionstart(session):
 _COMPILING = pytest.StashKey[dict]()
 
 
+def _uses_compiled(module_name: str) -> bool:
+    return module_name.rsplit(".", 1)[-1].startswith(COMPILED_USERS)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Run the tests of :data:`COMPILED_USERS` last (in their order), so that the other
+    tests run while the kernels compile: from a cold cache the main process would otherwise
+    wait minutes at the first of them."""
+    items.sort(key=lambda item: _uses_compiled(item.path.stem))
+
+
 @pytest.fixture(autouse=True)
 def _compiled_kernels(request):
     """Tests of :data:`COMPILED_USERS` start once the kernels are compiled."""
-    if request.module.__name__.rsplit(".", 1)[-1].startswith(COMPILED_USERS):
+    if _uses_compiled(request.module.__name__):
         state = request.config.stash[_COMPILING]
         if "errors" not in state:
             state["errors"] = state["process"].communicate()[1]

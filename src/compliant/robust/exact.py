@@ -357,8 +357,8 @@ def zero_possible(
     """:func:`zero_in_rectangles` run only where :func:`disks_may_meet` allows a zero.
 
     Both steps run compiled, one problem at a time
-    (:func:`~compliant.robust.exact_kernel.zero_possible_flat`), with the same operations and
-    decisions as the numpy functions.
+    (:func:`~compliant.robust.exact_kernel.zero_possible_flat`), with the operations of the
+    numpy functions and their decisions except within rounding of a decision's flip.
 
     Parameters
     ----------

@@ -538,7 +538,8 @@ def _positive_or_none(name: str, value: object, unit: str) -> float | None:
     return float(value)
 
 
-#: Grids whose :meth:`TwoPort.basis` is kept per linearization.
+#: Entries of each kind (bases of :meth:`TwoPort.basis`, step responses' shared parts) kept
+#: per linearization.
 BASIS_CACHE = 8
 #: id(linearization) → (weak reference to it, {key: regulator-independent part}): the bases
 #: ((variant, gravity, outer loop, grid) → :class:`TwoPortBasis`) and the step responses'

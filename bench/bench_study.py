@@ -65,6 +65,18 @@ def _stages(run) -> str:
     return ", ".join(f"{k} {v:.1f} s" for k, v in run.stage_seconds.items())
 
 
+def _margin(spec, tp, axis) -> None:
+    """The study's certified margin of the two-ports of ``tp`` (nominally unstable: none)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GridLimitedWarning)
+        try:
+            robust_stability_margin(
+                tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=axis
+            )
+        except UnstableNominalLoopError:
+            pass
+
+
 def _point_by_point(spec, robot, q, unit, index) -> float:
     """Seconds for the unit's sets at ``index``, one call of each kind per set."""
     structure = spec.structure(unit.structure)
@@ -72,14 +84,7 @@ def _point_by_point(spec, robot, q, unit, index) -> float:
     for i in index:
         reg = structure.regulator({k: v[i] for k, v in unit.parameters.items()})
         tp = TwoPort.from_robot(robot, q, regulator_o=reg, amplification=spec.amplification)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", GridLimitedWarning)
-            try:
-                robust_stability_margin(
-                    tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=unit.axis
-                )
-            except UnstableNominalLoopError:
-                pass
+        _margin(spec, tp, unit.axis)
         Y = tp.axis_response(spec.cost_omega, unit.axis)
         amplification_cost(Y, spec.amplification)
         transparency_cost(Y)
@@ -120,14 +125,7 @@ def _stage_seconds(spec, q, unit) -> dict[str, float]:
         )  # fmt: skip
 
     def margin() -> None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", GridLimitedWarning)
-            try:
-                robust_stability_margin(
-                    tp, spec.operator, spec.environment, omega=spec.margin_omega, axis=unit.axis
-                )
-            except UnstableNominalLoopError:
-                pass
+        _margin(spec, tp, unit.axis)
 
     out = {}
     for name, stage in (

@@ -95,7 +95,12 @@ def test_unknown_axis_is_a_parameter_error(tp, axis):
 
 def test_seed_variant_has_no_state_space(arm4, arm4_q):
     seed = TwoPort.from_robot(arm4, arm4_q, regulator_o=REG, variant="seed")
-    for call in (seed.state_space, lambda: seed.axis_realization("z")):
+    for call in (
+        seed.state_space,
+        lambda: seed.axis_realization("z"),
+        lambda: seed.step_response_eo("z"),
+        lambda: seed.itae_eo("z"),
+    ):
         with pytest.raises(UnsupportedModelError, match="physical variant only"):
             call()
 

@@ -365,7 +365,7 @@ def zero_possible(
     As for :func:`zero_in_rectangles`.
     """
     shape, flat = _problems(y_oo, y_ee, det_y, operator, environment)
-    complex_ = (0, 1, 2, 3, 6)
+    complex_ = (0, 1, 2, 3, 6)  # y_oo, y_ee, det Y and the two centres; the half-widths real
     args = [
         np.ascontiguousarray(x, dtype=complex if i in complex_ else float)
         for i, x in enumerate(flat)

@@ -101,9 +101,9 @@ class Orders:
 
 def _candidates(
     groups: Mapping[str, Sequence[Block]], names: Sequence[str], weights: NDArray
-) -> tuple[NDArray, NDArray, NDArray, dict[str, NDArray]]:
+) -> tuple[NDArray, NDArray, NDArray, list[NDArray], dict[str, NDArray]]:
     """(structure, block, position, |C_i|) of the sets of a scope with every weighted cost
-    finite, flattened over its blocks."""
+    finite, flattened over its blocks, and the positions of each block in order."""
     parts: list[list[NDArray]] = [[], [], []]
     costs: dict[str, list[NDArray]] = {k: [] for k in COSTS}
     for si, name in enumerate(names):
@@ -120,7 +120,8 @@ def _candidates(
             for k in COSTS:
                 costs[k].append(c[k][pos])
     structure, block, position = (np.concatenate(p) for p in parts)
-    return structure, block, position, {k: np.concatenate(v) for k, v in costs.items()}
+    costs_ = {k: np.concatenate(v) for k, v in costs.items()}
+    return structure, block, position, parts[2], costs_
 
 
 def _scope(
@@ -131,20 +132,19 @@ def _scope(
     orders: Orders,
     key: tuple,
 ) -> _Scope:
-    structure, block, position, costs = orders.get(
+    structure, block, position, pieces, costs = orders.get(
         (*key, "candidates"), lambda: _candidates(groups, names, weights)
     )
     dynamic: dict[str, list[NDArray]] = {k: [] for k in ("evaluated", "screened", "searched")}
     dynamic["admissible"] = []
-    for si, name in enumerate(names):
-        for bi, b in enumerate(groups[name]):
-            pos = position[(structure == si) & (block == bi)]
-            evaluated = np.asarray(b["evaluated"], dtype=bool)
-            lower = np.asarray(b["margin_lower"], dtype=float)
-            dynamic["evaluated"].append(evaluated[pos])
-            dynamic["screened"].append(np.asarray(b.get("screened", evaluated), dtype=bool)[pos])
-            dynamic["searched"].append((evaluated & np.isfinite(lower))[pos])
-            dynamic["admissible"].append(admissible(b, search)[pos])
+    blocks = (b for name in names for b in groups[name])
+    for b, pos in zip(blocks, pieces, strict=True):
+        evaluated = np.asarray(b["evaluated"], dtype=bool)
+        lower = np.asarray(b["margin_lower"], dtype=float)
+        dynamic["evaluated"].append(evaluated[pos])
+        dynamic["screened"].append(np.asarray(b.get("screened", evaluated), dtype=bool)[pos])
+        dynamic["searched"].append((evaluated & np.isfinite(lower))[pos])
+        dynamic["admissible"].append(admissible(b, search)[pos])
     cat = {k: np.concatenate(v) for k, v in dynamic.items()}
     return _Scope(
         structure=structure,

@@ -314,7 +314,8 @@ class _EoShared:
     Bh: NDArray
     Ch: NDArray
     y1: NDArray  # the mechanical path's step response
-    h1: NDArray  # its Laurent coefficients at s = 0
+    h1: NDArray  # its Laurent coefficients at s = 0, of ``orders``
+    orders: NDArray
     settles: bool  # H₂'s poles settle
     modal: _ModalPath | None
 
@@ -1407,21 +1408,11 @@ class TwoPort:
         ParameterError
             If ``tau`` or ``n_samples`` is out of range.
         """
-        if self.variant != "physical":
-            raise UnsupportedModelError(
-                f"time responses are available for the physical variant only, got {self.variant!r}"
-            )
-        k = _axis_index(axis)
-        if _positive_or_none("tau", tau, "s") is None:
-            raise ParameterError("tau must be a positive time (s), got None")
-        n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
-        if reference not in ("dc", "asymptote"):
-            raise ParameterError(f"reference must be 'dc' or 'asymptote', got {reference!r}")
+        k, t = self._time_grid(axis, tau, n_samples, reference)
         if missing not in ("raise", "nan"):
             raise ParameterError(f"missing must be 'raise' or 'nan', got {missing!r}")
         if method not in ("modal", "exact"):
             raise ParameterError(f"method must be 'modal' or 'exact', got {method!r}")
-        t = np.linspace(0.0, tau, n_samples)
         response = self._eo_response(k, t, method, materialize=True)
         y, laurent, settles = response.y, response.laurent, response.settles
         shape = self.regulator_o.batch_shape
@@ -1443,6 +1434,23 @@ class TwoPort:
         set_point = steady_state_response(laurent, t)
         set_point[absent] = np.nan
         return t, y.reshape(*shape, t.size), set_point.reshape(*shape, t.size)
+
+    def _time_grid(
+        self, axis: int | str, tau: float, n_samples: int, reference: str
+    ) -> tuple[int, NDArray]:
+        """The axis index and the uniform samples of [0, τ] of a step response of Y_eo, after
+        checking the variant (the physical one only), τ, the sample count and the reference."""
+        if self.variant != "physical":
+            raise UnsupportedModelError(
+                f"time responses are available for the physical variant only, got {self.variant!r}"
+            )
+        k = _axis_index(axis)
+        if _positive_or_none("tau", tau, "s") is None:
+            raise ParameterError("tau must be a positive time (s), got None")
+        n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
+        if reference not in ("dc", "asymptote"):
+            raise ParameterError(f"reference must be 'dc' or 'asymptote', got {reference!r}")
+        return k, np.linspace(0.0, tau, n_samples)
 
     def itae_eo(
         self,
@@ -1469,18 +1477,19 @@ class TwoPort:
         -------
         ndarray, shape (*batch,)
             m·s/N; NaN where the response has no set point, ∞ where it overflows.
+
+        Raises
+        ------
+        UnsupportedModelError
+            For the seed variant.
+        ParameterError
+            If ``tau``, ``n_samples`` or ``reference`` is out of range.
         """
         from compliant.twoport.indices import itae
         from compliant.twoport.kernels import first_order_itae
 
-        k = _axis_index(axis)
-        if _positive_or_none("tau", tau, "s") is None:
-            raise ParameterError("tau must be a positive time (s), got None")
-        n_samples = nonnegative_integer("n_samples", n_samples, minimum=2)
-        if reference not in ("dc", "asymptote"):
-            raise ParameterError(f"reference must be 'dc' or 'asymptote', got {reference!r}")
+        k, t = self._time_grid(axis, tau, n_samples, reference)
         shape = self.regulator_o.batch_shape
-        t = np.linspace(0.0, tau, n_samples)
         response = self._eo_response(k, t, "modal", materialize=False)
         laurent, settles = response.laurent, response.settles
         pole = laurent[:, :-1]
@@ -1535,6 +1544,7 @@ class TwoPort:
             Ch=Ch,
             y1=_step_states(Am[None], Bt[None], t)[0] @ Ce,
             h1=laurent_coefficients(Am[None], Bt[None], Ce[None], orders)[0],
+            orders=orders,
             settles=bool(np.all(settling_poles(np.linalg.eigvals(Ah)))),
             modal=_read_only(_ModalPath.build(Ah, Bh, Ch, t)) if method == "modal" else None,
         )
@@ -1551,7 +1561,7 @@ class TwoPort:
         shared = self._shared((*key, q_g, t.tobytes()), partial(self._eo_shared, k, t, method, q_g))
         Ah, Bh, Ch, nh = shared.Ah, shared.Bh, shared.Ch, shared.Ah.shape[0]
         y1, h1, mech_settles, modal = shared.y1, shared.h1, shared.settles, shared.modal
-        orders = np.arange(-(nh + q_g), 1)
+        orders = shared.orders
         size = int(np.prod(reg.batch_shape))
         y = np.empty((size, t.size)) if materialize else None
         materialized = np.zeros(size, dtype=bool)

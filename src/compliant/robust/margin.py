@@ -59,6 +59,7 @@ from compliant.robust.search import (
     refine_critical,
     threshold_brackets,
 )
+from compliant.robust.winding import nominal_stable as nominal_stable_counted
 from compliant.twoport.model import AxisTwoPort
 from compliant.uncertainty import (
     PARAMETER_NAMES,
@@ -279,11 +280,15 @@ def _analysis(
     nominal_stable: bool | ArrayLike | None,
     operator: UncertainImpedance,
     environment: UncertainImpedance,
+    counted: bool = False,
 ) -> _Analysis:
     """Step 1: the two-port on its grid, and whether its nominal loop is stable.
 
     A frequency response is analysed on its own grid with the caller's statement of nominal
-    stability; a model on the (extended) grid, its nominal loop decided from its poles.
+    stability; a model on the (extended) grid, its nominal loop decided from its poles, or
+    with ``counted`` (a TwoPort without delay) by the certified count of its closed-loop poles
+    in the right half-plane (:func:`~compliant.robust.winding.nominal_stable`; no loop about
+    s = 0 is then returned).
     """
     fr = frequency_response_of(twoport, omega)
     if fr is not None:
@@ -302,6 +307,8 @@ def _analysis(
     if nominal_stable is not None:
         raise ParameterError("nominal_stable is decided from the model; do not state it")
     prob = problem_of(twoport, w, axis)
+    if counted and prob.modal_form is not None and prob.rational:
+        return _Analysis(prob, w, nominal_stable_counted(prob, operator, environment, w[-1]), None, [])
     stable, _, zero_end = nominal_loop(prob.realization, operator, environment, expansion_of(prob))
     return _Analysis(prob, w, stable, zero_end, [])
 
@@ -540,7 +547,7 @@ def destabilizing_grid_frequency(
         raise ParameterError(f"level must lie in (0, 1], got {level!r}")
     operator = _check_impedance("operator", operator, axis)
     environment = _check_impedance("environment", environment, axis)
-    an = _analysis(twoport, omega, extend, axis, None, operator, environment)
+    an = _analysis(twoport, omega, extend, axis, None, operator, environment, counted=True)
     stable = np.broadcast_to(an.stable, an.batch).ravel()
     frequency = np.full(stable.size, np.nan)
     idx = np.flatnonzero(stable)

@@ -84,7 +84,10 @@ def _zero_poles_and_radius(lam: NDArray) -> tuple[NDArray, NDArray]:
             f"a pole of modulus {rho[i]:.3g} rad/s is too close to the {n_zero[i]} poles at "
             f"s = 0 (spread {spread[i]:.3g} rad/s) to separate them"
         )
-    return n_zero, np.where(np.isfinite(rho), rho / 2.0, 1.0)
+    # r: the largest power of 2 not above ρ/2, so that two-ports whose nearest poles differ
+    # little (a grid of regulators on one robot) share their circle and its samples.
+    radius = np.exp2(np.floor(np.log2(np.where(np.isfinite(rho), rho / 2.0, 1.0))))
+    return n_zero, radius
 
 
 def _circle_points(n_zero: NDArray) -> int:
@@ -98,7 +101,7 @@ class ZeroExpansion:
 
     Y(s) = C (sI − A)⁻¹ B equals Σ_j Y_j s^j on 0 < |s| < ρ, ρ the smallest modulus of A's
     non-zero eigenvalues; the eigenvalues at s = 0 (integrators, hidden or not) give the terms
-    j < 0. On the circle s_m = r e^{iθ_m}, r = ρ/2, θ_m = 2π(m + ½)/M, the trapezoid rule of
+    j < 0. On the circle s_m = r e^{iθ_m}, r the largest power of 2 ≤ ρ/2, θ_m = 2π(m + ½)/M, the trapezoid rule of
     Cauchy's integral, Y_j = (1/2πi)∮ Y(s) s^{−j−1} ds ≈ (1/M) Σ_m Y(s_m) s_m^{−j}, is exact up
     to the aliased terms Y_{j±kM} r^{±kM}: about 2^{−M} relative for the Taylor part and none
     from the pole part while its order stays below M − |j|. The same rule gives the Laurent
@@ -1049,10 +1052,20 @@ class TwoPort:
     # -- frequency responses ----------------------------------------------------------------
 
     def _regulator_responses(self, w: NDArray) -> tuple[NDArray, NDArray]:
-        return (
-            self.outer_loop.regulator_response(self.regulator_o, w),
-            self.outer_loop.regulator_response(self.regulator_e, w),
-        )
+        """G_o and G_e as run by the outer loop on ``w``; the last grid's are kept (read-only),
+        since the margin asks for them on one grid several times."""
+        key = w.tobytes()
+        memo = self.__dict__.get("_regulator_memo")
+        if memo is None or memo[0] != key:
+            responses = (
+                self.outer_loop.regulator_response(self.regulator_o, w),
+                self.outer_loop.regulator_response(self.regulator_e, w),
+            )
+            for r in responses:
+                r.setflags(write=False)
+            memo = (key, responses)
+            self.__dict__["_regulator_memo"] = memo
+        return memo[1]
 
     def frequency_response(self, omega: ArrayLike) -> NDArray:
         """Full two-port Y(jω), shape (*batch, n_omega, 12, 12) (eq. 2.3).

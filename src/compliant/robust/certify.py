@@ -694,13 +694,28 @@ class FactoredModalForm:
         """H's residues and its minors', shape (N, 9)."""
         return np.concatenate([self.residues.reshape(-1, 6), self.minor_residues], axis=1)
 
+    def shared_terms(
+        self, lo: NDArray, hi: NDArray
+    ) -> tuple[NDArray, tuple[NDArray, NDArray, NDArray, NDArray]]:
+        """Taylor terms of H and of its minors m₁₂, m₁₃, m₂₃ over intervals, once per distinct
+        interval.
+
+        Returns
+        -------
+        inverse : ndarray of int, shape (n,)
+            Distinct interval of each interval.
+        terms : (f0, f1, f2, E), each of shape (9, k)
+            :func:`_modal_terms` of H (row-major) and its minors at the k distinct intervals.
+        """
+        ulo, uhi, inverse = _unique_intervals(lo, hi)
+        return inverse, _modal_terms(self.poles, self._shared_residues(), ulo, uhi)
+
     def interval(self, lo: NDArray, hi: NDArray, p: NDArray) -> IntervalBound:
         """Centre value and entrywise radius of Y(jω) and det Y(jω) over ω ∈ [lo, hi].
 
         As :meth:`ModalForm.interval`; H's terms are computed once per distinct interval.
         """
-        ulo, uhi, inverse = _unique_intervals(lo, hi)
-        terms = _modal_terms(self.poles, self._shared_residues(), ulo, uhi)
+        inverse, terms = self.shared_terms(lo, hi)
         Ht = tuple(t[:, inverse] for t in terms)
         gt = self._regulator_terms(p, lo, hi)
         return self._combine(Ht, gt, self._accuracy(p), 0.5 * (hi - lo))

@@ -243,7 +243,7 @@ class _Analysis:
 
     @property
     def batch(self) -> tuple[int, ...]:
-        return self.prob.Y.shape[:-3]
+        return self.prob.batch
 
 
 @dataclass
@@ -514,7 +514,9 @@ def destabilizing_grid_frequency(
     """Nominal stability, and a frequency that proves the margin below ``level``.
 
     The cheap half of :func:`robust_stability_margin` for a two-port that is not
-    complementary stable: the nominal loop is decided as there (its closed-loop poles), and
+    complementary stable: the nominal loop is decided by the certified count of its closed-loop
+    poles in the right half-plane (:func:`~compliant.robust.winding.nominal_stable`, which
+    leaves to the closed-loop poles, as there, the two-ports it cannot decide), and
     for a nominally stable one the frequencies of the same analysis grid (``omega``,
     extended as there) are tested for a destabilizing pair of the boxes scaled by ``level``
     (:func:`~compliant.robust.search.grid_witness`, the exact zero test). A frequency found
@@ -552,8 +554,11 @@ def destabilizing_grid_frequency(
     frequency = np.full(stable.size, np.nan)
     idx = np.flatnonzero(stable)
     if idx.size:
-        Y = an.prob.Y.reshape(-1, an.omega.size, 2, 2)
-        frequency[idx] = grid_witness(Y[idx], an.omega, operator, environment, float(level))
+        if an.prob.rows_response is not None:
+            Y = an.prob.rows_response(idx)  # the stable two-ports' only
+        else:
+            Y = an.prob.Y.reshape(-1, an.omega.size, 2, 2)[idx]
+        frequency[idx] = grid_witness(Y, an.omega, operator, environment, float(level))
     return stable.reshape(an.batch), frequency.reshape(an.batch)
 
 

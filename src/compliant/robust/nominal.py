@@ -383,7 +383,9 @@ class ZeroEnd:
         """
         k = np.asarray(kappa, dtype=float)[..., None, None]
         (zo, do), (ze, de) = _vector(operator), _vector(environment)
-        vo, ve = zo + k * _SIGNS * do, ze + k * _SIGNS * de  # (..., 8, 3)
+        # At κ = 0 every vertex is the nominal point: one stands for the eight.
+        signs = _SIGNS[:1] if not np.any(k) else _SIGNS
+        vo, ve = zo + k * signs * do, ze + k * signs * de  # (..., 8 or 1, 3)
         F0 = self.forms.term(0).at_vertices(vo, ve)
         F2 = self.forms.term(2).at_vertices(vo, ve)
         mo, me = np.abs(zo) + k[..., 0] * do, np.abs(ze) + k[..., 0] * de  # (..., 3)

@@ -91,6 +91,8 @@ class AnalysisProblem:
     modal_form: object = None
     # callable: () -> the two-ports' ZeroExpansion (flat batch), or None
     expansion: object = None
+    # callable: flat batch indices -> those two-ports' response on omega, or None
+    rows_response: object = None
 
     @cached_property
     def Y(self) -> NDArray:
@@ -198,6 +200,7 @@ def problem_of(twoport: object, omega: NDArray, axis: int | str | None) -> Analy
             not delayed,
             lambda index: _factored_form(twoport, axis, omega, index),
             lambda: _factored_expansion(twoport, axis),
+            lambda rows: twoport.axis_response(omega, axis, rows),
         )
     if is_lti(twoport, "TransferFunction", "StateSpace"):
         if twoport.ninputs != 2 or twoport.noutputs != 2:

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from compliant.robust.certify import FactoredModalForm, tail_rectangle
 from compliant.robust.nominal import ZeroEnd, _vector, nominal_loop
+from compliant.robust.winding_kernel import interval_discs
 from compliant.robust.problem import AnalysisProblem, expansion_of
 from compliant.twoport.model import ZeroExpansion
 from compliant.uncertainty import UncertainImpedance
@@ -82,24 +83,6 @@ class Winding:
     intervals: int
 
 
-def _product(a: tuple[NDArray, ...], b: tuple[NDArray, ...]) -> tuple[NDArray, ...]:
-    """(centre, step, rest) of a·b for a = a₀ + t·a₁ + e_a, |e_a| ≤ r_a, t ∈ [−1, 1]."""
-    (a0, a1, ra), (b0, b1, rb) = a, b
-    A1, B1 = np.abs(a1), np.abs(b1)
-    rest = A1 * B1 + (np.abs(a0) + A1) * rb + (np.abs(b0) + B1) * ra + ra * rb
-    return a0 * b0, a0 * b1 + b0 * a1, rest
-
-
-def _impedance(imp: UncertainImpedance, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
-    """Nominal Z(jω) = c + j(m ω − k/ω) over [lo, hi] as centre + t·step + e.
-
-    With ω = ω_c + t h: k/ω = k/ω_c − t h k/ω_c² + t² h² k/(ω ω_c²), so |e| ≤ |k| h²/(lo ω_c²).
-    """
-    m, c, k = imp.nominal
-    wc, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    return c + 1j * (m * wc - k / wc), 1j * h * (m + k / wc**2), abs(k) * h * h / (lo * wc * wc)
-
-
 def _discs(
     form: FactoredModalForm,
     operator: UncertainImpedance,
@@ -108,17 +91,20 @@ def _discs(
     hi: NDArray,
     p: NDArray,
 ) -> tuple[NDArray, NDArray]:
-    """Centre and radius of a disc holding f(jω) for ω ∈ [lo, hi] of two-port p (per row)."""
-    b = form.interval(lo, hi, p)
-    yoo = (b.centre[:, 0, 0], b.step[:, 0], b.rest[:, 0])
-    yee = (b.centre[:, 1, 1], b.step[:, 1], b.rest[:, 1])
-    det = (b.det, b.step[:, 2], b.rest[:, 2])
-    zo, ze = _impedance(operator, lo, hi), _impedance(environment, lo, hi)
-    terms = (_product(yoo, zo), _product(yee, ze), _product(det, _product(zo, ze)))
-    centre = 1.0 + sum(t[0] for t in terms)
-    size = 1.0 + sum(np.abs(t[0]) for t in terms)
-    radius = np.abs(sum(t[1] for t in terms)) + sum(t[2] for t in terms) + ROUNDING * size
-    return centre, radius
+    """Centre and radius of a disc holding f(jω) for ω ∈ [lo, hi] of two-port p (per row):
+    H's terms once per distinct interval, the rest compiled (:func:`interval_discs`)."""
+    inverse, (f0, f1, f2, E) = form.shared_terms(lo, hi)
+    reg = [
+        (form.regulator_poles[j], form.regulator_residues[j], form.regulator_feedthrough[j],
+         form.regulator_accuracy[j])
+        for j in (0, 1)
+    ]  # fmt: skip
+    return interval_discs(
+        f0, f1, f2, E, float(form.accuracy), float(form.minor_accuracy), inverse, lo, hi, p,
+        *(np.ascontiguousarray(x) for x in reg[0]), *(np.ascontiguousarray(x) for x in reg[1]),
+        np.array(operator.nominal, dtype=float), np.array(environment.nominal, dtype=float),
+        ROUNDING,
+    )  # fmt: skip
 
 
 def _tail(
@@ -222,14 +208,15 @@ def right_half_plane_zeros(
     low, high = float(w_low[sets].min()), float(omega_top[sets].max())
     count = max(int(np.ceil(np.log10(high / low) * KNOTS_PER_DECADE)), 1)
     knots = np.geomspace(low, high, count + 1)
-    rows_p, rows_lo, rows_hi = [], [], []
-    for p in sets:
-        inner = knots[(knots > w_low[p]) & (knots < omega_top[p])]
-        ends = np.concatenate([[w_low[p]], inner, [omega_top[p]]])
-        rows_p.append(np.full(ends.size - 1, p))
-        rows_lo.append(ends[:-1])
-        rows_hi.append(ends[1:])
-    p_, lo, hi = (np.concatenate(x) for x in (rows_p, rows_lo, rows_hi))
+    # Per set: [ω_L, the knots strictly between, Ω], the unused entries NaN.
+    inner = np.where(
+        (knots > w_low[sets, None]) & (knots < omega_top[sets, None]), knots, np.nan
+    )
+    ends = np.concatenate([w_low[sets, None], inner, omega_top[sets, None]], axis=1)
+    row, col = np.nonzero(~np.isnan(ends))
+    values = ends[row, col]
+    link = row[1:] == row[:-1]
+    p_, lo, hi = sets[row[:-1][link]], values[:-1][link], values[1:][link]
     kept: list[tuple[NDArray, NDArray, NDArray]] = []
     evaluated = 0
     for _ in range(MAX_BISECTIONS + 1):
@@ -240,7 +227,7 @@ def right_half_plane_zeros(
         if np.all(ok):
             break
         p_, lo, hi = p_[~ok], lo[~ok], hi[~ok]
-        mid = 0.5 * (lo + hi)
+        mid = np.sqrt(lo * hi)
         p_, lo, hi = np.tile(p_, 2), np.concatenate([lo, mid]), np.concatenate([mid, hi])
     else:
         decided[np.unique(p_)] = False

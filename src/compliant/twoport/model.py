@@ -203,7 +203,10 @@ class ZeroExpansion:
         for Ag, Bg, Cg, Dg in regulators:
             r = Ag.shape[-1]
             value = np.broadcast_to(Dg[:, None, 0, 0], (P, half)).astype(complex)
-            if r:
+            if r == 1:  # one state: the solve is a division
+                x = Bg[:, None, 0, 0] / (s[:, :half] - Ag[:, None, 0, 0])
+                value = value + Cg[:, None, 0, 0] * x
+            elif r:
                 pen = s[:, :half, None, None] * np.eye(r) - Ag[:, None]
                 rhs = np.broadcast_to(Bg[:, None], (P, half, r, 1))
                 value = value + (Cg[:, None] @ np.linalg.solve(pen, rhs))[..., 0, 0]
@@ -790,8 +793,11 @@ class AxisTwoPort(Protocol):
         """Pure delay of the regulator path (s); a delayed loop is not rational."""
         ...
 
-    def axis_response(self, omega: ArrayLike, axis: int | str) -> NDArray:
-        """The 2×2 two-port of ``axis`` on the grid ``omega``, shape (*batch, n_ω, 2, 2)."""
+    def axis_response(
+        self, omega: ArrayLike, axis: int | str, rows: NDArray | None = None
+    ) -> NDArray:
+        """The 2×2 two-port of ``axis`` on the grid ``omega``, shape (*batch, n_ω, 2, 2); with
+        ``rows`` (flat batch indices) those two-ports only."""
         ...
 
     def axis_response_at(self, omega: ArrayLike, axis: int | str) -> NDArray:
@@ -1082,7 +1088,9 @@ class TwoPort:
         G = np.concatenate([go[..., None, None] * eye, ge[..., None, None] * eye], axis=-1)
         return b.Y0 + Npath @ G
 
-    def axis_response(self, omega: ArrayLike, axis: int | str) -> NDArray:
+    def axis_response(
+        self, omega: ArrayLike, axis: int | str, rows: NDArray | None = None
+    ) -> NDArray:
         """Per-axis 2×2 two-port (pseudo-decoupling, §2.4), shape (*batch, n_omega, 2, 2).
 
         Parameters
@@ -1091,9 +1099,15 @@ class TwoPort:
             Frequencies (rad/s), positive.
         axis : int or str
             "x", "y", "z", "rx", "ry" or "rz".
+        rows : ndarray of int, optional
+            Flat batch indices: the response of those two-ports only, shape
+            (rows.size, n_omega, 2, 2) (the same values as those rows of the whole batch's).
         """
         b = self.basis(omega)
-        return b.axis_response(*self._regulator_responses(b.omega), axis)
+        go, ge = self._regulator_responses(b.omega)
+        if rows is not None:
+            go, ge = (x.reshape(-1, b.omega.size)[rows] for x in np.broadcast_arrays(go, ge))
+        return b.axis_response(go, ge, axis)
 
     def axis_response_at(self, omega: ArrayLike, axis: int | str) -> NDArray:
         """Per-axis two-port at frequencies of its own for every regulator parameter set.

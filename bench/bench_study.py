@@ -9,8 +9,9 @@
    each, spread over the configurations, axes and the grid) evaluated in full (every set's
    certified margin and costs, as the exhaustive evaluation does) in one vectorized call each,
    against the same work done point by point on ``--sample`` sets of the first of them; and
-   the time per parameter set of each stage on the same sets: nominal stability, costs, the
-   grid's destabilizing pairs, the certified margin.
+   the time per parameter set of each stage on the same sets: nominal stability by the
+   closed-loop eigenvalues and by the certified count (``compliant.robust.winding``), costs, the
+   screening (count and the grid's destabilizing pairs), the certified margin.
 4. The exhaustive full study extrapolated from the sampled units (the baseline), and
    ``studies/full.toml`` run as shipped (pruned evaluation, default executor): wall time per
    stage, units and parameter sets per kind, and the ratio to the baseline.
@@ -30,6 +31,9 @@ import xarray as xr
 
 from compliant.errors import GridLimitedWarning, NoSetPointError, UnstableNominalLoopError
 from compliant.robust import destabilizing_grid_frequency, robust_stability_margin
+from compliant.robust.nominal import nominal_loop
+from compliant.robust.problem import analysis_grid, expansion_of, extended_grid, problem_of
+from compliant.robust.winding import nominal_stable
 from compliant.study import (
     DaskExecutor,
     LocalExecutor,
@@ -98,14 +102,30 @@ def _point_by_point(spec, robot, q, unit, index) -> float:
 
 def _stage_seconds(spec, q, unit) -> dict[str, float]:
     """Seconds per parameter set of each stage on the sets of ``unit``, each stage alone
-    (the second of two calls: the first compiles and fills caches)."""
+    (the second of two calls: the first compiles and fills caches). The two nominal-stability
+    stages each build their two-port afresh (the linearization's bases are shared, as in a
+    study), so that neither finds the other's regulator responses."""
     structure = spec.structure(unit.structure)
-    tp = TwoPort.from_robot(
-        robot_at(spec.robot, q),
-        q,
-        regulator_o=structure.regulator(unit.parameters),
-        amplification=spec.amplification,
-    )
+    lin = robot_at(spec.robot, q).linearize(q)
+    regulator = structure.regulator(unit.parameters)
+
+    def fresh() -> TwoPort:
+        return TwoPort(
+            linearization=lin,
+            regulator_o=regulator,
+            regulator_e=regulator.scaled(1.0 / spec.amplification),
+        )
+
+    tp = fresh()
+    grid = extended_grid(analysis_grid(spec.margin_omega))
+
+    def eigenvalues() -> None:
+        prob = problem_of(fresh(), grid, unit.axis)
+        nominal_loop(prob.realization, spec.operator, spec.environment, expansion_of(prob))
+
+    def counted() -> None:
+        prob = problem_of(fresh(), grid, unit.axis)
+        nominal_stable(prob, spec.operator, spec.environment, grid[-1])
 
     def costs() -> None:
         performance_costs(
@@ -129,8 +149,10 @@ def _stage_seconds(spec, q, unit) -> dict[str, float]:
 
     out = {}
     for name, stage in (
+        ("nominal stability, closed-loop eigenvalues", eigenvalues),
+        ("nominal stability, certified count", counted),
         ("costs", costs),
-        ("nominal stability + grid witness", screening),
+        ("screening (certified count + grid witness)", screening),
         ("certified margin (nominal included)", margin),
     ):
         stage()

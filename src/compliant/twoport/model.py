@@ -18,6 +18,8 @@ one column of N: a rank-one update that is evaluated for whole parameter grids a
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import math
 import weakref
 from collections.abc import Callable
@@ -88,6 +90,38 @@ def _zero_poles_and_radius(lam: NDArray) -> tuple[NDArray, NDArray]:
     # little (a grid of regulators on one robot) share their circle and its samples.
     radius = np.exp2(np.floor(np.log2(np.where(np.isfinite(rho), rho / 2.0, 1.0))))
     return n_zero, radius
+
+
+#: Circles of H = C (sI − A)⁻¹ B kept per process (:func:`_circle_samples`).
+CIRCLE_CACHE = 512
+_CIRCLES: OrderedDict[tuple, NDArray] = OrderedDict()
+
+
+def _circle_samples(
+    A: NDArray, B: NDArray, C: NDArray, radii: NDArray, theta: NDArray
+) -> NDArray:
+    """H = C (s I − A)⁻¹ B at s = r e^{iθ} for each radius r, shape (n_r, n_θ, 2, 3).
+
+    The regulator grids of one robot ask for the same few circles (radii are powers of 2) in
+    every chunk, so each circle is solved once per process (one batched solve per circle:
+    the same values as in a batch of circles) and kept, the last :data:`CIRCLE_CACHE` of them.
+    """
+    system = (A.tobytes(), B.tobytes(), C.tobytes(), theta.tobytes())
+    out = np.empty((radii.size, theta.size, *C.shape[:-1], B.shape[-1]), dtype=complex)
+    N = A.shape[0]
+    for i, r in enumerate(radii):
+        key = (*system, float(r))
+        found = _CIRCLES.get(key)
+        if found is None:
+            pencil = (r * np.exp(1j * theta))[:, None, None] * np.eye(N) - A
+            found = C @ np.linalg.solve(pencil, np.broadcast_to(B, (theta.size, N, B.shape[-1])))
+            _CIRCLES[key] = found
+            if len(_CIRCLES) > CIRCLE_CACHE:
+                _CIRCLES.popitem(last=False)
+        else:
+            _CIRCLES.move_to_end(key)
+        out[i] = found
+    return out
 
 
 def _circle_points(n_zero: NDArray) -> int:
@@ -194,11 +228,7 @@ class ZeroExpansion:
         theta = 2.0 * np.pi * (np.arange(M) + 0.5) / M
         s = radius[:, None] * np.exp(1j * theta)
         unique, inverse = np.unique(radius, return_inverse=True)
-        su = unique[:, None] * np.exp(1j * theta[:half])
-        N = A.shape[0]
-        pencil = su[:, :, None, None] * np.eye(N) - A
-        H = C @ np.linalg.solve(pencil, np.broadcast_to(B, (*pencil.shape[:2], N, 3)))
-        H = H[inverse.reshape(-1)]  # (P, half, 2, 3)
+        H = _circle_samples(A, B, C, unique, theta[:half])[inverse.reshape(-1)]  # (P, half, 2, 3)
         g = []
         for Ag, Bg, Cg, Dg in regulators:
             r = Ag.shape[-1]

@@ -38,7 +38,9 @@ def _regulator(structure: str, gain: np.ndarray, rng: np.random.Generator):
         return Admittance(gain=gain, time_constant=10 ** rng.uniform(np.log10(0.005), -0.7, n))
     if structure == "pi":
         return PI(kp=gain, ki=10 ** rng.uniform(-3, 1, n))
-    return LeadLag(gain=gain, zero=10 ** rng.uniform(-1, 2.3, n), pole=10 ** rng.uniform(-1, 2.3, n))
+    return LeadLag(
+        gain=gain, zero=10 ** rng.uniform(-1, 2.3, n), pole=10 ** rng.uniform(-1, 2.3, n)
+    )
 
 
 def _gains(structure: str) -> tuple[float, float]:

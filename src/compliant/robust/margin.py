@@ -308,7 +308,9 @@ def _analysis(
         raise ParameterError("nominal_stable is decided from the model; do not state it")
     prob = problem_of(twoport, w, axis)
     if counted and prob.modal_form is not None and prob.rational:
-        return _Analysis(prob, w, nominal_stable_counted(prob, operator, environment, w[-1]), None, [])
+        return _Analysis(
+            prob, w, nominal_stable_counted(prob, operator, environment, w[-1]), None, []
+        )
     stable, _, zero_end = nominal_loop(prob.realization, operator, environment, expansion_of(prob))
     return _Analysis(prob, w, stable, zero_end, [])
 

@@ -38,8 +38,8 @@ from numpy.typing import NDArray
 
 from compliant.robust.certify import FactoredModalForm, tail_rectangle
 from compliant.robust.nominal import ZeroEnd, _vector, nominal_loop
-from compliant.robust.winding_kernel import interval_discs
 from compliant.robust.problem import AnalysisProblem, expansion_of
+from compliant.robust.winding_kernel import interval_discs
 from compliant.twoport.model import ZeroExpansion
 from compliant.uncertainty import UncertainImpedance
 
@@ -209,9 +209,7 @@ def right_half_plane_zeros(
     count = max(int(np.ceil(np.log10(high / low) * KNOTS_PER_DECADE)), 1)
     knots = np.geomspace(low, high, count + 1)
     # Per set: [ω_L, the knots strictly between, Ω], the unused entries NaN.
-    inner = np.where(
-        (knots > w_low[sets, None]) & (knots < omega_top[sets, None]), knots, np.nan
-    )
+    inner = np.where((knots > w_low[sets, None]) & (knots < omega_top[sets, None]), knots, np.nan)
     ends = np.concatenate([w_low[sets, None], inner, omega_top[sets, None]], axis=1)
     row, col = np.nonzero(~np.isnan(ends))
     values = ends[row, col]
@@ -281,9 +279,7 @@ def nominal_stable(
     n = int(np.prod(batch))
     expansion = expansion_of(prob)
     end = ZeroEnd.from_expansion(expansion, operator, environment, (n,))
-    counted = right_half_plane_zeros(
-        prob.modal_form(np.arange(n)), end, operator, environment, top
-    )
+    counted = right_half_plane_zeros(prob.modal_form(np.arange(n)), end, operator, environment, top)
     stable = counted.zeros == 0
     rest = np.flatnonzero(~counted.decided)
     if rest.size:

@@ -59,7 +59,9 @@ _ATTRS: dict[str, dict[str, str]] = {
         "long_name": "verdict decided, by screening or certified margin (false: not needed "
         "for the optimum, pruned)"
     },
-    "nominal_stable": {"long_name": "nominal coupled loop stable (closed-loop poles)"},
+    "nominal_stable": {
+        "long_name": "nominal coupled loop stable (closed-loop poles, or their certified count)"
+    },
     "certified": {"long_name": "certified margin search closed (on the band of band_closed)"},
     "band_closed": {"long_name": "the margin's verdict covers all frequencies (0, inf)"},
     "complementary_stable": {

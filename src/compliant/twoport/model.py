@@ -18,10 +18,9 @@ one column of N: a rank-one update that is evaluated for whole parameter grids a
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
 import math
 import weakref
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, partial
@@ -97,9 +96,7 @@ CIRCLE_CACHE = 512
 _CIRCLES: OrderedDict[tuple, NDArray] = OrderedDict()
 
 
-def _circle_samples(
-    A: NDArray, B: NDArray, C: NDArray, radii: NDArray, theta: NDArray
-) -> NDArray:
+def _circle_samples(A: NDArray, B: NDArray, C: NDArray, radii: NDArray, theta: NDArray) -> NDArray:
     """H = C (s I − A)⁻¹ B at s = r e^{iθ} for each radius r, shape (n_r, n_θ, 2, 3).
 
     The regulator grids of one robot ask for the same few circles (radii are powers of 2) in
@@ -135,9 +132,10 @@ class ZeroExpansion:
 
     Y(s) = C (sI − A)⁻¹ B equals Σ_j Y_j s^j on 0 < |s| < ρ, ρ the smallest modulus of A's
     non-zero eigenvalues; the eigenvalues at s = 0 (integrators, hidden or not) give the terms
-    j < 0. On the circle s_m = r e^{iθ_m}, r the largest power of 2 ≤ ρ/2, θ_m = 2π(m + ½)/M, the trapezoid rule of
-    Cauchy's integral, Y_j = (1/2πi)∮ Y(s) s^{−j−1} ds ≈ (1/M) Σ_m Y(s_m) s_m^{−j}, is exact up
-    to the aliased terms Y_{j±kM} r^{±kM}: about 2^{−M} relative for the Taylor part and none
+    j < 0. On the circle s_m = r e^{iθ_m}, r the largest power of 2 ≤ ρ/2,
+    θ_m = 2π(m + ½)/M, the trapezoid rule of Cauchy's integral,
+    Y_j = (1/2πi)∮ Y(s) s^{−j−1} ds ≈ (1/M) Σ_m Y(s_m) s_m^{−j}, is exact up to the aliased
+    terms Y_{j±kM} r^{±kM}: at most (r/ρ)^M ≤ 2^{−M} relative for the Taylor part and none
     from the pole part while its order stays below M − |j|. The same rule gives the Laurent
     coefficients of any function of Y analytic on the punctured disc (e.g. det Y).
 

@@ -199,7 +199,7 @@ def right_half_plane_zeros(
         ok = np.abs(c) > r
         omega_top[open_rows[ok]] = Om[ok]
         tail_centre[open_rows[ok]], f_inf[open_rows[ok]] = c[ok], inf[ok]
-    decided &= np.isfinite(omega_top)
+    decided &= np.isfinite(omega_top) & (w_low < omega_top)
     sets = np.flatnonzero(decided)
     if not sets.size:
         return Winding(decided, np.full(n, -1), 0)

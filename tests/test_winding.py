@@ -149,3 +149,48 @@ def test_screening_decides_as_the_eigenvalues(robot):
     stable, _ = destabilizing_grid_frequency(tp, HUMAN, WALL, np.logspace(-2, 2, 200), axis=AXIS)
     expected, _ = _eigen(problem_of(tp, GRID, AXIS))
     np.testing.assert_array_equal(stable.ravel(), expected)
+
+
+def _f(Y: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """f = det(I + Y Z) with the nominal impedances, from a response Y (..., 2, 2)."""
+    (mo, co, ko), (me, ce, ke) = HUMAN.nominal, WALL.nominal
+    zo = co + 1j * (mo * omega - ko / omega)
+    ze = ce + 1j * (me * omega - ke / omega)
+    det = Y[..., 0, 0] * Y[..., 1, 1] - Y[..., 0, 1] * Y[..., 1, 0]
+    return 1.0 + Y[..., 0, 0] * zo + Y[..., 1, 1] * ze + det * zo * ze
+
+
+@pytest.mark.parametrize("structure", ["admittance", "pi", "lead_lag"])
+def test_discs_hold_the_model_response(robot, structure):
+    """The discs hold f computed from the two-port's own response (the robot's basis and the
+    regulators' polynomials, not the modal form) at points inside each interval, and the
+    tail's disc holds f far above its start and at ∞."""
+    from compliant.robust.winding import _discs, _tail
+
+    rng = np.random.default_rng(8)
+    lo_g, hi_g = _gains(structure)
+    P = 12
+    regulator = _regulator(structure, 10 ** rng.uniform(np.log10(lo_g), np.log10(hi_g), P), rng)
+    tp = _twoport(robot, regulator)
+    form = problem_of(tp, GRID, AXIS).modal_form(np.arange(P))
+    n = 400
+    p = rng.integers(0, P, n)
+    lo = 10 ** rng.uniform(-2, 4, n)
+    hi = lo * (1.0 + 10 ** rng.uniform(-4, -0.5, n))
+    centre, radius = _discs(form, HUMAN, WALL, lo, hi, p)
+    assert np.all(np.isfinite(centre)) and np.all(radius >= 0)
+    for frac in (0.0, 0.21, 0.5, 0.83, 1.0):
+        w = lo + frac * (hi - lo)
+        grid = np.ones((P, n))
+        grid[p, np.arange(n)] = w
+        Y = tp.axis_response_at(grid, AXIS)[p, np.arange(n)]
+        miss = np.abs(_f(Y, w) - centre)
+        assert np.all(miss <= radius), f"largest excess {np.max(miss - radius):.3g}"
+    # The tail from the grid's top: far above it, and the value at ∞.
+    top = np.full(P, GRID[-1])
+    centre_t, radius_t, at_infinity = _tail(form, HUMAN, WALL, top, np.arange(P))
+    for factor in (1.0, 3.0, 100.0, 1e4):
+        w = np.full((P, 1), GRID[-1] * factor)
+        f = _f(tp.axis_response_at(w, AXIS)[:, 0], w[:, 0])
+        assert np.all(np.abs(f - centre_t) <= radius_t)
+    assert np.all(np.abs(at_infinity - centre_t) <= radius_t)

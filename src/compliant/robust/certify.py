@@ -23,6 +23,7 @@ bounded there.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -581,19 +582,7 @@ class FactoredModalForm:
         g : pair of ndarray, shape (P, n_omega)
             The regulators' responses on ``omega``.
         """
-        lam, V = np.linalg.eig(A)
-        WB = np.linalg.solve(V, B.astype(complex))
-        CV = C @ V
-        R = CV.T[:, :, None] * WB[:, None, :]
-        inv = 1.0 / (1j * omega[:, None] - lam)
-        miss = np.abs(np.einsum("kn,nij->kij", inv, R) - H).max(initial=0.0)
-        acc = ACCURACY_SAFETY * miss + 1e-13 * np.abs(H).max(initial=0.0)
-        M = minor_residues(lam, CV, WB, MINORS)
-        model_minors = np.stack([det2(H[:, :, [a, b]]) for a, b in MINORS], axis=-1)
-        with np.errstate(invalid="ignore"):
-            m_miss = np.abs(inv @ M - model_minors).max(initial=0.0)
-        m_acc = float(_checked_accuracy(m_miss, np.abs(model_minors).max(initial=0.0)))
-        M = M if np.isfinite(m_acc) else np.zeros_like(M)
+        lam, R, acc, M, m_acc = _shared_form(A, B, C, omega, H)
         poles, residues, feed, accuracy = [], [], [], []
         for (Ag, Bg, Cg, Dg), resp in zip(regulators, g, strict=True):
             mu, U = np.linalg.eig(Ag)
@@ -611,7 +600,7 @@ class FactoredModalForm:
             lam,
             R,
             C @ B,
-            float(acc),
+            acc,
             tuple(poles),
             tuple(residues),
             tuple(feed),
@@ -759,6 +748,53 @@ class FactoredModalForm:
         )
         centre = centre.astype(complex)
         return _det_bound(centre, np.zeros_like(centre), radius)
+
+
+#: Modal forms of H kept per process (:func:`_shared_form`).
+SHARED_FORM_CACHE = 64
+_SHARED_FORMS: OrderedDict[tuple, tuple] = OrderedDict()
+
+
+def _shared_form(
+    A: NDArray, B: NDArray, C: NDArray, omega: NDArray, H: NDArray
+) -> tuple[NDArray, NDArray, float, NDArray, float]:
+    """H's modal form and its minors', checked against the model's H on ``omega``.
+
+    The same robot part serves every regulator chunk of a configuration and axis, so it is
+    computed once per process and kept (the last :data:`SHARED_FORM_CACHE`, read-only): the
+    same values as computed afresh.
+
+    Returns
+    -------
+    poles, residues, accuracy, minor_residues, minor_accuracy
+        As the attributes of :class:`FactoredModalForm`.
+    """
+    A, B, C, omega, H = (np.asarray(x) for x in (A, B, C, omega, H))
+    key = (A.tobytes(), B.tobytes(), C.tobytes(), omega.tobytes(), H.tobytes(), A.shape, H.shape)
+    found = _SHARED_FORMS.get(key)
+    if found is not None:
+        _SHARED_FORMS.move_to_end(key)
+        return found
+    lam, V = np.linalg.eig(A)
+    WB = np.linalg.solve(V, B.astype(complex))
+    CV = C @ V
+    R = CV.T[:, :, None] * WB[:, None, :]
+    inv = 1.0 / (1j * omega[:, None] - lam)
+    miss = np.abs(np.einsum("kn,nij->kij", inv, R) - H).max(initial=0.0)
+    acc = float(ACCURACY_SAFETY * miss + 1e-13 * np.abs(H).max(initial=0.0))
+    M = minor_residues(lam, CV, WB, MINORS)
+    model_minors = np.stack([det2(H[:, :, [a, b]]) for a, b in MINORS], axis=-1)
+    with np.errstate(invalid="ignore"):
+        m_miss = np.abs(inv @ M - model_minors).max(initial=0.0)
+    m_acc = float(_checked_accuracy(m_miss, np.abs(model_minors).max(initial=0.0)))
+    M = M if np.isfinite(m_acc) else np.zeros_like(M)
+    for x in (lam, R, M):
+        x.setflags(write=False)
+    found = (lam, R, acc, M, m_acc)
+    _SHARED_FORMS[key] = found
+    if len(_SHARED_FORMS) > SHARED_FORM_CACHE:
+        _SHARED_FORMS.popitem(last=False)
+    return found
 
 
 def hull_rectangle(

@@ -341,6 +341,20 @@ def _read_only(modal: _ModalPath | None) -> _ModalPath | None:
 
 
 @dataclass(frozen=True)
+class _AxisBlocks:
+    """The robot blocks of one axis's realizations (:meth:`TwoPort._axis_blocks`)."""
+
+    Am: NDArray
+    Cm: NDArray
+    Bt: NDArray
+    Bv: NDArray
+    Ap: NDArray
+    Bp: NDArray
+    Cp: NDArray
+    Dp: NDArray
+
+
+@dataclass(frozen=True)
 class _EoShared:
     """What :meth:`TwoPort._eo_response` computes once per robot, axis and time grid."""
 
@@ -1277,15 +1291,22 @@ class TwoPort:
                 f"realizations are available for the physical variant only, got {self.variant!r}"
             )
         k = _axis_index(axis)
+        key = ("axis blocks", k, self.include_gravity_stiffness, self.outer_loop)
+        b = self._shared(key, partial(self._compute_axis_blocks, k))
+        return b.Am, b.Cm, b.Bt, b.Bv, (b.Ap, b.Bp, b.Cp, b.Dp)
+
+    def _compute_axis_blocks(self, k: int) -> _AxisBlocks:
+        """:meth:`_axis_blocks` of axis index ``k``, computed (regulator-independent, so every
+        regulator chunk on this linearization shares it)."""
         ports = [k, 6 + k]
         n = self.linearization.n
         mech = self._mechanical_state_space()
-        Am, Bm, Cm = mech.A, mech.B, mech.C[ports]
+        Am, Bm, Cm = (np.asarray(x, dtype=float) for x in (mech.A, mech.B, mech.C[ports]))
         Bt = Bm[:, :n] @ self._stacked_jacobian[ports].T
         Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
         p = self.outer_loop.path_state_space()
-        path = tuple(np.asarray(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
-        return Am, Cm, Bt, Bv, path
+        Ap, Bp, Cp, Dp = (np.array(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
+        return _AxisBlocks(Am=Am.copy(), Cm=Cm.copy(), Bt=Bt, Bv=Bv, Ap=Ap, Bp=Bp, Cp=Cp, Dp=Dp)
 
     def axis_factors(self, axis: int | str) -> AxisFactors:
         """The per-axis two-port factored as Y(s) = Y₀(s) + n(s) [G_o(s), G_e(s)].

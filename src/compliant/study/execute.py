@@ -352,13 +352,21 @@ def _margin_units(
     blocks: dict[BlockKey, tuple[dict[str, NDArray], Block]],
     counters: dict[BlockKey, int],
     orders: dict[tuple[int, str], Orders],
+    finished: set[tuple[int, str]],
 ) -> list[Unit]:
     """The screening and margin units a pruned evaluation asks for next, over levels
     0 … ``level`` (:func:`~compliant.study.pruning.next_requests` at every configuration and
-    axis)."""
+    axis).
+
+    A configuration and axis that asks for nothing is added to ``finished`` and not asked
+    again at this level: no unit of a later round changes its blocks, and its requests are a
+    function of them only.
+    """
     units = []
     for c in range(n_configurations):
         for a in spec.axes:
+            if (c, a) in finished:
+                continue
             keys = {
                 s.name: [(k, s.name, c, a) for k in range(level + 1) if (k, s.name, c, a) in blocks]
                 for s in spec.structures
@@ -371,6 +379,8 @@ def _margin_units(
                 spec.margin.search,
                 orders.setdefault((c, a), Orders()),
             )
+            if not requests:
+                finished.add((c, a))
             for kind, asked in (("screen", requests.screen), ("margin", requests.certify)):
                 for (s, b), positions in sorted(asked.items()):
                     key = keys[s][b]
@@ -511,9 +521,10 @@ def run_study(
                 if not pruned:
                     continue
                 t_margins = time.perf_counter()
+                finished: set[tuple[int, str]] = set()
                 for round_ in count(1):
                     units = _margin_units(
-                        spec, level, len(configurations), blocks, counters, orders
+                        spec, level, len(configurations), blocks, counters, orders, finished
                     )
                     if not units:
                         break

@@ -91,12 +91,22 @@ class Orders:
 
     def __init__(self) -> None:
         self._cache: dict[tuple, object] = {}
+        self._latest: dict[tuple, tuple[tuple, object]] = {}
 
     def get(self, key: tuple, compute: Callable[[], _T]) -> _T:
         """The value of ``key``, computed on first use."""
         if key not in self._cache:
             self._cache[key] = compute()
         return self._cache[key]  # type: ignore[return-value]
+
+    def latest(self, key: tuple, version: tuple, compute: Callable[[], _T]) -> _T:
+        """The value of ``key`` at ``version``, computed when the version changes (only the
+        latest is kept)."""
+        found = self._latest.get(key)
+        if found is None or found[0] != version:
+            found = (version, compute())
+            self._latest[key] = found
+        return found[1]  # type: ignore[return-value]
 
 
 def _candidates(
@@ -138,13 +148,22 @@ def _scope(
     dynamic: dict[str, list[NDArray]] = {k: [] for k in ("evaluated", "screened", "searched")}
     dynamic["admissible"] = []
     blocks = (b for name in names for b in groups[name])
-    for b, pos in zip(blocks, pieces, strict=True):
+    for i, (b, pos) in enumerate(zip(blocks, pieces, strict=True)):
         evaluated = np.asarray(b["evaluated"], dtype=bool)
+        screened = np.asarray(b.get("screened", evaluated), dtype=bool)
         lower = np.asarray(b["margin_lower"], dtype=float)
         dynamic["evaluated"].append(evaluated[pos])
-        dynamic["screened"].append(np.asarray(b.get("screened", evaluated), dtype=bool)[pos])
+        dynamic["screened"].append(screened[pos])
         dynamic["searched"].append((evaluated & np.isfinite(lower))[pos])
-        dynamic["admissible"].append(admissible(b, search)[pos])
+        # A unit writes only sets not yet screened (a screening) or screened and open (a
+        # certified search), so the counts of screened and decided sets change whenever any
+        # verdict of the block does.
+        version = (int(np.count_nonzero(evaluated)), int(np.count_nonzero(screened)))
+        dynamic["admissible"].append(
+            orders.latest(
+                (*key, "admissible", i), version, lambda b=b, pos=pos: admissible(b, search)[pos]
+            )
+        )
     cat = {k: np.concatenate(v) for k, v in dynamic.items()}
     return _Scope(
         structure=structure,

@@ -164,15 +164,18 @@ class Multilinear:
             + np.einsum("...ia,...ab,...jb->...ij", v_o, self.bilinear, v_e)
         )
 
-    def vanishes(self, z_o: NDArray, z_e: NDArray) -> NDArray:
-        """F = 0 to rounding (LAURENT_RTOL of the size of its terms)."""
-        size = (
+    def size(self, z_o: NDArray, z_e: NDArray) -> NDArray:
+        """The sum of the moduli of F's terms at (z_o, z_e): the scale of its rounding."""
+        return (
             np.abs(self.constant)
             + np.abs(self.linear_o) @ np.abs(z_o)
             + np.abs(self.linear_e) @ np.abs(z_e)
             + np.einsum("a,...ab,b->...", np.abs(z_o), np.abs(self.bilinear), np.abs(z_e))
         )
-        return np.abs(self(z_o, z_e)) <= LAURENT_RTOL * size
+
+    def vanishes(self, z_o: NDArray, z_e: NDArray) -> NDArray:
+        """F = 0 to rounding (LAURENT_RTOL of the size of its terms)."""
+        return np.abs(self(z_o, z_e)) <= LAURENT_RTOL * self.size(z_o, z_e)
 
     def first_zero(self, operator: UncertainImpedance, environment: UncertainImpedance) -> NDArray:
         """Smallest κ > 0 with F = 0 somewhere on the κ-boxes (∞ if none).

@@ -178,14 +178,8 @@ def right_half_plane_zeros(
     zo, ze = _vector(operator)[0], _vector(environment)[0]
     leading = end.leading
     F0 = leading(zo, ze)
-    size = (
-        np.abs(leading.constant)
-        + np.abs(leading.linear_o) @ np.abs(zo)
-        + np.abs(leading.linear_e) @ np.abs(ze)
-        + np.einsum("a,...ab,b->...", np.abs(zo), np.abs(leading.bilinear), np.abs(ze))
-    )
     w_low = end.band(0.0, operator, environment)
-    decided = _poles_left(form) & (w_low > 0) & (np.abs(F0) > LEADING_RTOL * size)
+    decided = _poles_left(form) & (w_low > 0) & (np.abs(F0) > LEADING_RTOL * leading.size(zo, ze))
     # The tail: the lowest Ω of top·10^k whose disc excludes 0.
     omega_top = np.full(n, np.nan)
     tail_centre = np.zeros(n, dtype=complex)

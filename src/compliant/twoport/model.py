@@ -1306,7 +1306,8 @@ class TwoPort:
         Bv = Bm[:, n:] @ self._redundancy_resolution[:, [k]]
         p = self.outer_loop.path_state_space()
         Ap, Bp, Cp, Dp = (np.array(x, dtype=float) for x in (p.A, p.B, p.C, p.D))
-        return _AxisBlocks(Am=Am.copy(), Cm=Cm.copy(), Bt=Bt, Bv=Bv, Ap=Ap, Bp=Bp, Cp=Cp, Dp=Dp)
+        # Am is the realization's own array (made read-only in the cache): a copy; Cm is one.
+        return _AxisBlocks(Am=Am.copy(), Cm=Cm, Bt=Bt, Bv=Bv, Ap=Ap, Bp=Bp, Cp=Cp, Dp=Dp)
 
     def axis_factors(self, axis: int | str) -> AxisFactors:
         """The per-axis two-port factored as Y(s) = Y₀(s) + n(s) [G_o(s), G_e(s)].

@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import NamedTuple
 
 import numpy as np
@@ -33,7 +34,10 @@ from numpy.typing import NDArray
 
 from compliant._frequency import det2
 from compliant._validation import freeze_arrays
+from compliant.robust.certify_kernel import certified_search
 from compliant.robust.exact import Rectangle, rectangle_corners, zero_possible
+from compliant.robust.search import WIDTH_FLOOR as SEARCH_WIDTH_FLOOR
+from compliant.robust.search import certified_brackets
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
@@ -41,6 +45,7 @@ __all__ = [
     "FactoredModalForm",
     "IntervalBound",
     "ModalForm",
+    "certified_margin_search",
     "certified_minimum",
     "entrywise_det_radius",
     "excluded",
@@ -1323,12 +1328,7 @@ def search_above_low_band(
     covered : ndarray of bool, shape (P,)
         The band below the search's start is decided (ω_L ≥ ω_s).
     """
-    w0 = float(omega[0])
-    limit = np.floor(START_STEPS * np.log10(omega[-2] / w0)) if omega.size > 2 else 0.0
-    with np.errstate(divide="ignore"):
-        steps = np.floor(START_STEPS * np.log10(np.where(low > 0, low, w0) / w0))
-    steps = np.clip(steps, -START_STEPS * START_DECADES_BELOW, max(limit, 0.0))
-    w_start = w0 * 10.0 ** (steps / START_STEPS)
+    w_start = _search_starts(omega, low)
 
     def bracket(p: NDArray, points: NDArray, best: NDArray) -> tuple[NDArray, NDArray]:
         return evaluate(form, p, points, best)
@@ -1343,5 +1343,90 @@ def search_above_low_band(
         gap,
         origin=w_start,
         **options,
+    )
+    return cs, low >= w_start
+
+
+def _search_starts(omega: NDArray, low: NDArray) -> NDArray:
+    """ω_s of :func:`search_above_low_band`: the grid's first frequency times the largest power
+    of 10^{1/START_STEPS} that keeps ω_s ≤ ω_L (down to START_DECADES_BELOW decades below)."""
+    w0 = float(omega[0])
+    limit = np.floor(START_STEPS * np.log10(omega[-2] / w0)) if omega.size > 2 else 0.0
+    with np.errstate(divide="ignore"):
+        steps = np.floor(START_STEPS * np.log10(np.where(low > 0, low, w0) / w0))
+    steps = np.clip(steps, -START_STEPS * START_DECADES_BELOW, max(limit, 0.0))
+    return w0 * 10.0 ** (steps / START_STEPS)
+
+
+def certified_margin_search(
+    form: ModalForm | FactoredModalForm,
+    omega: NDArray,
+    low: NDArray,
+    start: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    *,
+    gap: float | NDArray,
+    cap: float,
+    tol: float,
+    known: NDArray | None = None,
+) -> tuple[CertifiedSearch, NDArray]:
+    """:func:`search_above_low_band` with the exact κ brackets of
+    :func:`~compliant.robust.search.certified_brackets` (mass cap ``cap``, bisection tolerance
+    ``tol``) at its midpoints: the certified margin's search.
+
+    A factored modal form (a regulator grid on one robot) is searched by the compiled kernel
+    (:func:`compliant.robust.certify_kernel.certified_search`), two-port by two-port; any
+    other form by :func:`certified_minimum`. Same parameters and returns as
+    :func:`search_above_low_band`.
+    """
+    if not isinstance(form, FactoredModalForm):
+        evaluate = partial(
+            certified_brackets, operator=operator, environment=environment, cap=cap, tol=tol
+        )
+        return search_above_low_band(
+            form, omega, low, start, evaluate, operator, environment, gap=gap, known=known
+        )
+    w_start = _search_starts(omega, low)
+    grid = seed_intervals(omega)
+    P = start.size
+    order = max(form.regulator_poles[0].shape[-1], form.regulator_poles[1].shape[-1], 1)
+    reg_poles = np.full((2, P, order), -1.0 + 0j)
+    reg_res = np.zeros((2, P, order), dtype=complex)
+    for j in (0, 1):  # padded with zero residues (terms that add exact zeros)
+        r = form.regulator_poles[j].shape[-1]
+        reg_poles[j, :, :r] = form.regulator_poles[j]
+        reg_res[j, :, :r] = form.regulator_residues[j]
+    reg_feed = np.stack([np.asarray(x, dtype=float) for x in form.regulator_feedthrough])
+    reg_acc = np.stack([np.asarray(x, dtype=float) for x in form.regulator_accuracy])
+    imp = [np.array([*x.nominal, *x.deviation], dtype=float) for x in (operator, environment)]
+    upper, lower, frequency, certified, count = certified_search(
+        np.ascontiguousarray(form.poles, dtype=complex),
+        np.ascontiguousarray(form._shared_residues(), dtype=complex),
+        np.ascontiguousarray(form.feedthrough, dtype=float).reshape(6),
+        float(form.accuracy),
+        float(form.minor_accuracy),
+        reg_poles,
+        reg_res,
+        np.ascontiguousarray(reg_feed),
+        np.ascontiguousarray(reg_acc),
+        *imp,
+        np.ascontiguousarray(grid, dtype=float),
+        np.asarray(start, dtype=float).copy(),
+        np.broadcast_to(np.asarray(gap, dtype=float), (P,)).copy(),
+        np.asarray(w_start, dtype=float),
+        np.zeros(0) if known is None else np.ascontiguousarray(known, dtype=float),
+        float(cap),
+        float(tol),
+        True,
+        INTERVAL_BUDGET,
+        MAX_LEVELS,
+        MAX_GAP,
+        MIN_RELATIVE_WIDTH,
+        WIDTH_FLOOR,
+        SEARCH_WIDTH_FLOOR,
+    )
+    cs = CertifiedSearch(
+        upper=upper, lower=lower, frequency=frequency, certified=certified, intervals=count
     )
     return cs, low >= w_start

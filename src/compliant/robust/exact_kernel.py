@@ -25,7 +25,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["zero_possible_flat"]
+__all__ = ["zero_possible_flat", "zero_possible_one"]
 
 #: Relative rounding allowance of the prefilter's disk images (a few hundred ulps).
 ROUNDING = 1e-13
@@ -218,10 +218,27 @@ def zero_possible_flat(
     n = y_oo.size
     out = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        yo, ye, dt = y_oo[i], y_ee[i], det[i]
-        if not _image_may_meet(yo, ye, dt, c_o[i], a_o[i], b_o[i], c_e[i], a_e[i], b_e[i]):
-            continue
-        if not _image_may_meet(ye, yo, dt, c_e[i], a_e[i], b_e[i], c_o[i], a_o[i], b_o[i]):
-            continue
-        out[i] = _zero_in(yo, ye, dt, c_o[i], a_o[i], b_o[i], c_e[i], a_e[i], b_e[i])
+        out[i] = zero_possible_one(
+            y_oo[i], y_ee[i], det[i], c_o[i], a_o[i], b_o[i], c_e[i], a_e[i], b_e[i]
+        )
     return out
+
+
+@numba.njit(**_JIT)
+def zero_possible_one(
+    y_oo: complex,
+    y_ee: complex,
+    det: complex,
+    c_o: complex,
+    a_o: float,
+    b_o: float,
+    c_e: complex,
+    a_e: float,
+    b_e: float,
+) -> bool:
+    """:func:`zero_possible_flat` for one problem (for other compiled kernels)."""
+    if not _image_may_meet(y_oo, y_ee, det, c_o, a_o, b_o, c_e, a_e, b_e):
+        return False
+    if not _image_may_meet(y_ee, y_oo, det, c_e, a_e, b_e, c_o, a_o, b_o):
+        return False
+    return _zero_in(y_oo, y_ee, det, c_o, a_o, b_o, c_e, a_e, b_e)

@@ -32,7 +32,7 @@ from compliant.errors import (
     UnsupportedModelError,
 )
 from compliant.response import FrequencyResponse
-from compliant.robust.certify import search_above_low_band
+from compliant.robust.certify import certified_margin_search, search_above_low_band
 from compliant.robust.exact import Rectangle, zero_witness
 from compliant.robust.mu import (
     destabilizing_parameters,
@@ -52,7 +52,6 @@ from compliant.robust.problem import (
 )
 from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, margin_verdict
 from compliant.robust.search import (
-    certified_brackets,
     grid_witness,
     kappa_search,
     rectangle_sides,
@@ -384,19 +383,17 @@ def _certify(
     threshold = np.zeros(n_pt)
     threshold[idx] = start * (1.0 - gap)
     low = an.zero_end.band(threshold.reshape(batch), operator, environment).ravel()[idx]
-    evaluate = partial(
-        certified_brackets, operator=operator, environment=environment, cap=cap, tol=tol_b
-    )
     # κ ≥ start·(1 − tol_b) at every grid frequency: the search need not evaluate them.
-    cs, covered = search_above_low_band(
+    cs, covered = certified_margin_search(
         modal_form_of(an.prob, idx, an.omega),
         an.omega,
         low,
         start,
-        evaluate,
         operator,
         environment,
         gap=gap,
+        cap=cap,
+        tol=tol_b,
         known=an.omega,
     )
     bounds.covered_low = bool(np.all(covered))

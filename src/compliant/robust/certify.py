@@ -37,7 +37,7 @@ from compliant._validation import freeze_arrays
 from compliant.robust.certify_kernel import certified_search
 from compliant.robust.exact import Rectangle, rectangle_corners, zero_possible
 from compliant.robust.search import WIDTH_FLOOR as SEARCH_WIDTH_FLOOR
-from compliant.robust.search import certified_brackets
+from compliant.robust.search import box_parameters, certified_brackets
 from compliant.uncertainty import UncertainImpedance
 
 __all__ = [
@@ -1399,7 +1399,7 @@ def certified_margin_search(
         reg_res[j, :, :r] = form.regulator_residues[j]
     reg_feed = np.stack([np.asarray(x, dtype=float) for x in form.regulator_feedthrough])
     reg_acc = np.stack([np.asarray(x, dtype=float) for x in form.regulator_accuracy])
-    imp = [np.array([*x.nominal, *x.deviation], dtype=float) for x in (operator, environment)]
+    imp = [box_parameters(x) for x in (operator, environment)]
     upper, lower, frequency, certified, count = certified_search(
         np.ascontiguousarray(form.poles, dtype=complex),
         np.ascontiguousarray(form._shared_residues(), dtype=complex),

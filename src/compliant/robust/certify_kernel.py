@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from compliant.robust.exact_kernel import _div, zero_possible_one
+from compliant.robust.search_kernel import pruned_brackets
 
 __all__ = ["certified_search"]
 
@@ -34,8 +35,6 @@ _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
 #: Relative rounding of det2 (4 ε), as :func:`compliant.robust.certify._entrywise_det`.
 _DET_ROUNDING = 4.0 * np.finfo(float).eps
-#: κ levels per round of the bisection, as :data:`compliant.robust.search.LEVELS_PER_ROUND`.
-_LEVELS = 3
 #: Channels of H's shared form: H row-major (6), then its minors m₁₂, m₁₃, m₂₃.
 _CHANNELS = 9
 _FLOAT_MAX = float(np.finfo(float).max)
@@ -314,94 +313,6 @@ def _excluded(c: NDArray, s: NDArray, q: NDArray, ro: tuple, re: tuple) -> bool:
 
 
 @numba.njit(**_JIT)
-def _impedance_rectangle(imp: NDArray, w: float, kappa: float, floor: float) -> tuple:
-    """The κ-scaled value set of Z(jω) (UncertainImpedance.rectangle, then
-    :func:`compliant.robust.search.rectangle_sides`)."""
-    mn, cn, kn, md, cd, kd = imp[0], imp[1], imp[2], imp[3], imp[4], imp[5]
-    s = complex(0.0, w)
-    centre = mn * s + cn + _div(complex(kn, 0.0), s)
-    f = floor * abs(centre)
-    return centre, max(kappa * cd, f), max(kappa * (md * w + kd / w), f)
-
-
-@numba.njit(**_JIT)
-def _kappa_brackets(
-    Y: NDArray, w: NDArray, imp_o: NDArray, imp_e: NDArray, best: float,
-    cap: float, tol: float, floor: float,
-) -> NDArray:  # fmt: skip
-    """Upper brackets of κ at the points of one two-port, pruned against its running minimum
-    (:func:`compliant.robust.search.kappa_brackets` with ``prune``; NaN where pruned)."""
-    n = w.size
-    lo = np.zeros(n)
-    hi = np.full(n, cap)
-    near_top = np.zeros(n, dtype=np.bool_)
-    active = np.zeros(n, dtype=np.bool_)
-    y_oo, y_ee = Y[:, 0], Y[:, 1]
-    det = Y[:, 2]
-    finite_best = math.isfinite(best)
-    for i in range(n):
-        test = min(hi[i], best * (1.0 - tol))
-        ro = _impedance_rectangle(imp_o, w[i], test, floor)
-        re = _impedance_rectangle(imp_e, w[i], test, floor)
-        zero = zero_possible_one(y_oo[i], y_ee[i], det[i], ro[0], ro[1], ro[2], re[0], re[1], re[2])
-        if zero:
-            hi[i] = test
-            active[i] = True
-            near_top[i] = test < cap and finite_best
-        else:
-            lo[i] = test
-            hi[i] = math.nan if test < cap else math.inf
-    gaps = np.empty(_LEVELS)
-    for k in range(_LEVELS):
-        gaps[k] = 0.5 * (2.0 * tol) ** (k / (_LEVELS - 1))
-    levels = np.empty(_LEVELS)
-    while True:
-        for i in range(n):
-            if active[i]:
-                best = min(best, hi[i])
-        any_active = False
-        for i in range(n):
-            if not active[i]:
-                continue
-            if not lo[i] < best * (1.0 - tol):
-                active[i] = False
-                if not hi[i] <= best:
-                    hi[i] = math.nan
-                continue
-            if not hi[i] - lo[i] > tol * hi[i]:
-                active[i] = False
-                continue
-            any_active = True
-        if not any_active:
-            break
-        for i in range(n):
-            if not active[i]:
-                continue
-            lo_a, hi_a = lo[i], hi[i]
-            if near_top[i]:
-                for k in range(_LEVELS):
-                    levels[k] = hi_a - (hi_a - lo_a) * gaps[k]
-                near_top[i] = False
-            else:
-                for k in range(_LEVELS):
-                    levels[k] = lo_a + (hi_a - lo_a) * ((k + 1) / (_LEVELS + 1))
-            first = _LEVELS
-            for k in range(_LEVELS):
-                ro = _impedance_rectangle(imp_o, w[i], levels[k], floor)
-                re = _impedance_rectangle(imp_e, w[i], levels[k], floor)
-                if zero_possible_one(
-                    y_oo[i], y_ee[i], det[i], ro[0], ro[1], ro[2], re[0], re[1], re[2]
-                ):
-                    first = k
-                    break
-            if first < _LEVELS:
-                hi[i] = levels[first]
-            if first > 0:
-                lo[i] = levels[first - 1]
-    return hi
-
-
-@numba.njit(**_JIT)
 def _responses(
     hp: NDArray, hr: NDArray, reg_poles: NDArray, reg_res: NDArray, reg_feed: NDArray, q: int,
     w: NDArray,
@@ -672,11 +583,10 @@ def certified_search(
                 n_pt += 1
             if n_pt:
                 pts = points[:n_pt]
-                k_hi = _kappa_brackets(
-                    _responses(hp, hr, reg_poles, reg_res, reg_feed, q, pts), pts, imp_o, imp_e,
-                    upper, cap, tol,
-                    box_floor,
-                )  # fmt: skip
+                Yq = _responses(hp, hr, reg_poles, reg_res, reg_feed, q, pts)
+                _, k_hi = pruned_brackets(
+                    Yq[:, 0], Yq[:, 1], Yq[:, 2], pts, imp_o, imp_e, upper, cap, tol, box_floor
+                )
                 best = math.inf
                 for i in range(n_pt):
                     if not math.isfinite(k_hi[i]):

@@ -11,11 +11,13 @@ from numpy.typing import NDArray
 
 from compliant._frequency import det2
 from compliant.robust.exact import Rectangle, zero_possible
+from compliant.robust.search_kernel import grid_brackets
 from compliant.uncertainty import (
     UncertainImpedance,
 )
 
 __all__ = [
+    "box_parameters",
     "certified_brackets",
     "grid_witness",
     "kappa_brackets",
@@ -47,6 +49,12 @@ WIDTH_FLOOR = 1e-10
 def rectangle_sides(center: NDArray, a: NDArray, b: NDArray, kappa: NDArray) -> tuple:
     floor = WIDTH_FLOOR * np.abs(center)
     return center, np.maximum(kappa * a, floor), np.maximum(kappa * b, floor)
+
+
+def box_parameters(impedance: UncertainImpedance) -> NDArray:
+    """Nominal (m, c, k) and deviation (m, c, k) of a box, shape (6,): the compiled searches'
+    description of an impedance."""
+    return np.array([*impedance.nominal, *impedance.deviation], dtype=float)
 
 
 def zero_exists(Y: NDArray, ro: tuple, re: tuple, kappa: NDArray) -> NDArray:
@@ -176,32 +184,36 @@ def kappa_search(
     With ``prune``, every :data:`SCOUT_STEP`-th frequency is searched first; the running
     minima found there prune the other frequencies from their first test on, so most pairs
     cost a single exact test. The pruned brackets keep their meaning (a valid lower bound, hi
-    NaN where the pair cannot lower its two-port's minimum).
+    NaN where the pair cannot lower its two-port's minimum). The pruned search runs compiled,
+    two-port by two-port (:func:`~compliant.robust.search_kernel.grid_brackets`, the rounds and
+    levels of :func:`kappa_brackets`).
     """
     batch = Y.shape[:-3]
     n_pt, n_w = int(np.prod(batch)), omega.size
     Yf = Y.reshape(n_pt, n_w, 2, 2)
-    lo, hi = np.empty((n_pt, n_w)), np.empty((n_pt, n_w))
-    scout = np.arange(0, n_w, SCOUT_STEP) if prune else np.arange(n_w)
-    others = np.setdiff1d(np.arange(n_w), scout)
-    best = None
-    for cols in (scout, others):
-        if not cols.size:
-            continue
-        lo_c, hi_c = kappa_brackets(
-            Yf[:, cols].reshape(-1, 2, 2),
-            np.tile(omega[cols], n_pt),
-            np.repeat(np.arange(n_pt), cols.size),
-            n_pt,
-            operator,
-            environment,
-            cap,
-            tol,
-            prune,
-            start=best,
+    if prune:  # compiled, two-port by two-port: the same rounds, levels and pruning
+        lo, hi = grid_brackets(
+            np.ascontiguousarray(Yf, dtype=complex),
+            np.ascontiguousarray(omega, dtype=float),
+            box_parameters(operator),
+            box_parameters(environment),
+            float(cap),
+            float(tol),
+            SCOUT_STEP,
+            WIDTH_FLOOR,
         )
-        lo[:, cols], hi[:, cols] = lo_c.reshape(n_pt, -1), hi_c.reshape(n_pt, -1)
-        best = np.min(np.where(np.isnan(hi[:, cols]), np.inf, hi[:, cols]), axis=1)
+        return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
+    lo, hi = kappa_brackets(
+        Yf.reshape(-1, 2, 2),
+        np.tile(omega, n_pt),
+        np.repeat(np.arange(n_pt), n_w),
+        n_pt,
+        operator,
+        environment,
+        cap,
+        tol,
+        False,
+    )
     return lo.reshape(*batch, n_w), hi.reshape(*batch, n_w)
 
 

@@ -1,0 +1,79 @@
+"""The compiled pruned grid search (compliant.robust.search_kernel) against the numpy κ
+brackets it replaces, on the KUKA z axis with every regulator structure of the study."""
+
+import numpy as np
+import pytest
+
+from compliant.controllers import PI, Admittance, LeadLag
+from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
+from compliant.robust.problem import analysis_grid, extended_grid, problem_of
+from compliant.robust.search import SCOUT_STEP, kappa_brackets, kappa_search
+from compliant.twoport import TwoPort
+from compliant.uncertainty import UncertainImpedance
+
+HUMAN = UncertainImpedance.human()
+WALL = UncertainImpedance.stiff_environment()
+GRID = extended_grid(analysis_grid(np.logspace(-2, 2, 200)))
+CAP = min(HUMAN.mass_limit, WALL.mass_limit)
+TOL = 2.5e-7
+
+
+def _regulator(structure: str, n: int):
+    rng = np.random.default_rng(21)
+    if structure == "admittance":
+        return Admittance(
+            gain=10 ** rng.uniform(-3, np.log10(0.3), n),
+            time_constant=10 ** rng.uniform(np.log10(0.002), np.log10(0.2), n),
+        )
+    if structure == "pi":
+        return PI(kp=10 ** rng.uniform(-4, -1, n), ki=10 ** rng.uniform(-3, 1, n))
+    return LeadLag(
+        gain=10 ** rng.uniform(-3, np.log10(0.3), n),
+        zero=10 ** rng.uniform(-1, 2.3, n),
+        pole=10 ** rng.uniform(-1, 2.3, n),
+    )
+
+
+def _numpy_pruned_search(Y, omega):
+    """The pruned grid search in numpy: the scout frequencies first, their minima pruning
+    the others (kappa_brackets with prune)."""
+    n_pt, n_w = Y.shape[:2]
+    lo, hi = np.empty((n_pt, n_w)), np.empty((n_pt, n_w))
+    scout = np.arange(0, n_w, SCOUT_STEP)
+    others = np.setdiff1d(np.arange(n_w), scout)
+    best = None
+    for cols in (scout, others):
+        lo_c, hi_c = kappa_brackets(
+            Y[:, cols].reshape(-1, 2, 2),
+            np.tile(omega[cols], n_pt),
+            np.repeat(np.arange(n_pt), cols.size),
+            n_pt,
+            HUMAN,
+            WALL,
+            CAP,
+            TOL,
+            True,
+            start=best,
+        )
+        lo[:, cols], hi[:, cols] = lo_c.reshape(n_pt, -1), hi_c.reshape(n_pt, -1)
+        best = np.min(np.where(np.isnan(hi[:, cols]), np.inf, hi[:, cols]), axis=1)
+    return lo, hi
+
+
+@pytest.mark.parametrize("structure", ["admittance", "pi", "lead_lag"])
+def test_compiled_grid_search_equals_the_numpy_one(structure):
+    robot = kuka_lwr4().linearize(KUKA_LWR4_POSES["fig_2_13"])
+    regulator = _regulator(structure, 60)
+    twoport = TwoPort(linearization=robot, regulator_o=regulator, regulator_e=regulator.scaled(0.2))
+    Y = problem_of(twoport, GRID, "z").Y
+    lo, hi = kappa_search(Y, GRID, HUMAN, WALL, CAP, TOL, True)
+    ref_lo, ref_hi = _numpy_pruned_search(Y, GRID)
+    # The same rounds, levels and pruning: the same decisions, to the bit on these grids.
+    np.testing.assert_array_equal(np.isnan(hi), np.isnan(ref_hi))
+    np.testing.assert_array_equal(lo, ref_lo)
+    np.testing.assert_array_equal(hi[~np.isnan(hi)], ref_hi[~np.isnan(ref_hi)])
+    # Pruning took place and left valid brackets: every two-port's minimum was found.
+    assert np.isnan(hi).mean() > 0.1
+    assert np.all(lo <= np.where(np.isnan(hi), np.inf, hi))
+    _, full_hi = kappa_search(Y, GRID, HUMAN, WALL, CAP, TOL, False)
+    np.testing.assert_allclose(np.nanmin(hi, axis=1), np.min(full_hi, axis=1), rtol=4 * TOL)

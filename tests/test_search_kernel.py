@@ -1,5 +1,6 @@
-"""The compiled pruned grid search (compliant.robust.search_kernel) against the numpy κ
-brackets it replaces, on the KUKA z axis with every regulator structure of the study."""
+"""The compiled grid searches (compliant.robust.search_kernel) against the numpy κ brackets
+and zero tests they replace, on the KUKA z axis: the pruned grid search with every regulator
+structure of the study, the grid witness at two scales of the boxes."""
 
 import numpy as np
 import pytest
@@ -7,7 +8,14 @@ import pytest
 from compliant.controllers import PI, Admittance, LeadLag
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
 from compliant.robust.problem import analysis_grid, extended_grid, problem_of
-from compliant.robust.search import SCOUT_STEP, kappa_brackets, kappa_search
+from compliant.robust.search import (
+    SCOUT_STEP,
+    WITNESS_STEP,
+    grid_witness,
+    kappa_brackets,
+    kappa_search,
+    zero_exists,
+)
 from compliant.twoport import TwoPort
 from compliant.uncertainty import UncertainImpedance
 
@@ -77,3 +85,33 @@ def test_compiled_grid_search_equals_the_numpy_one(structure):
     assert np.all(lo <= np.where(np.isnan(hi), np.inf, hi))
     _, full_hi = kappa_search(Y, GRID, HUMAN, WALL, CAP, TOL, False)
     np.testing.assert_allclose(np.nanmin(hi, axis=1), np.min(full_hi, axis=1), rtol=4 * TOL)
+
+
+def _numpy_witness(Y, omega, level):
+    """The grid witness in numpy: every 16th frequency, then every 4th, then the rest, the
+    first frequency of a pass with a destabilizing pair of the scaled boxes."""
+    n_pt, n_w = Y.shape[:2]
+    found = np.full(n_pt, np.nan)
+    tested = np.zeros(n_w, dtype=bool)
+    for step in (WITNESS_STEP, SCOUT_STEP, 1):
+        cols = np.flatnonzero(~tested & (np.arange(n_w) % step == 0))
+        tested[cols] = True
+        for p in np.flatnonzero(np.isnan(found)):
+            w = omega[cols]
+            zero = zero_exists(
+                Y[p, cols], HUMAN.rectangle(w), WALL.rectangle(w), np.full(w.size, level)
+            )
+            if zero.any():
+                found[p] = w[np.argmax(zero)]
+    return found
+
+
+@pytest.mark.parametrize("level", [0.3, 0.9])
+def test_compiled_grid_witness_equals_the_numpy_one(level):
+    robot = kuka_lwr4().linearize(KUKA_LWR4_POSES["fig_2_13"])
+    regulator = _regulator("admittance", 80)
+    twoport = TwoPort(linearization=robot, regulator_o=regulator, regulator_e=regulator.scaled(0.2))
+    Y = problem_of(twoport, GRID, "z").Y
+    found = grid_witness(Y, GRID, HUMAN, WALL, level)
+    np.testing.assert_array_equal(found, _numpy_witness(Y, GRID, level))
+    assert 0 < np.isfinite(found).sum() < found.size  # both outcomes present

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from compliant._frequency import det2
 from compliant.robust.exact import Rectangle, zero_possible
-from compliant.robust.search_kernel import grid_brackets
+from compliant.robust.search_kernel import grid_brackets, grid_witness_frequencies
 from compliant.uncertainty import (
     UncertainImpedance,
 )
@@ -247,25 +247,15 @@ def grid_witness(
     ndarray, shape (P,)
         rad/s, NaN where no frequency of ``omega`` holds a destabilizing pair at ``level``.
     """
-    n_pt, n_w = Y.shape[:2]
-    found = np.full(n_pt, np.nan)
-    todo = np.arange(n_pt)
-    tested = np.zeros(n_w, dtype=bool)
-    # Coarse to fine: a κ(ω) below the level over a wide band is found in the first pass.
-    for step in (WITNESS_STEP, SCOUT_STEP, 1):
-        cols = np.flatnonzero(~tested & (np.arange(n_w) % step == 0))
-        tested[cols] = True
-        if not (todo.size and cols.size):
-            continue
-        pt, col = np.repeat(todo, cols.size), np.tile(cols, todo.size)
-        w = omega[col]
-        zero = zero_exists(
-            Y[pt, col], operator.rectangle(w), environment.rectangle(w), np.full(w.size, level)
-        ).reshape(todo.size, cols.size)
-        hit = zero.any(axis=1)
-        found[todo[hit]] = omega[cols[np.argmax(zero[hit], axis=1)]]
-        todo = todo[~hit]
-    return found
+    return grid_witness_frequencies(
+        np.ascontiguousarray(Y, dtype=complex),
+        np.ascontiguousarray(omega, dtype=float),
+        box_parameters(operator),
+        box_parameters(environment),
+        float(level),
+        np.array([WITNESS_STEP, SCOUT_STEP, 1]),
+        WIDTH_FLOOR,
+    )
 
 
 def refine_critical(

@@ -9,7 +9,9 @@ same levels, the same pruning and the exact test of
 :func:`~compliant.robust.exact_kernel.zero_possible_one`, and :func:`grid_brackets` runs the
 pruned grid search of :func:`~compliant.robust.search.kappa_search` (every
 :data:`~compliant.robust.search.SCOUT_STEP`-th frequency first, their minimum pruning the
-others) two-port by two-port. Compiled once per machine (numba's cache).
+others) two-port by two-port, and :func:`grid_witness_frequencies` the coarse-to-fine witness
+test of :func:`~compliant.robust.search.grid_witness`. Compiled once per machine (numba's
+cache).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from numpy.typing import NDArray
 
 from compliant.robust.exact_kernel import _div, zero_possible_one
 
-__all__ = ["grid_brackets", "pruned_brackets"]
+__all__ = ["grid_brackets", "grid_witness_frequencies", "pruned_brackets"]
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
@@ -185,3 +187,56 @@ def grid_brackets(
                 if hi_c[i] == hi_c[i]:
                     best = min(best, hi_c[i])
     return lo, hi
+
+
+@numba.njit(**_JIT)
+def grid_witness_frequencies(
+    Y: NDArray, omega: NDArray, imp_o: NDArray, imp_e: NDArray, level: float,
+    steps: NDArray, floor: float,
+) -> NDArray:  # fmt: skip
+    """:func:`compliant.robust.search.grid_witness` two-port by two-port: the first frequency
+    of each pass (every ``steps[0]``-th frequency, then every ``steps[1]``-th, ...; each
+    frequency tested once) where the boxes scaled by ``level`` hold a destabilizing pair.
+
+    Parameters
+    ----------
+    Y : ndarray, shape (P, n, 2, 2), complex
+        The two-ports on the grid.
+    omega : ndarray, shape (n,)
+        The grid (rad/s).
+    imp_o, imp_e : ndarray, shape (6,)
+        Nominal and deviation (m, c, k) of the boxes.
+    level : float
+        The boxes' scale.
+    steps : ndarray of int
+        The passes' strides, the last 1.
+    floor : float
+        The rectangles' relative floor.
+
+    Returns
+    -------
+    ndarray, shape (P,)
+        rad/s, NaN where no frequency holds a pair.
+    """
+    P, n = Y.shape[0], omega.size
+    found = np.full(P, math.nan)
+    # The frequencies in the order the passes test them.
+    order = np.empty(n, dtype=np.int64)
+    seen = np.zeros(n, dtype=np.bool_)
+    k = 0
+    for step in steps:
+        for j in range(0, n, step):
+            if not seen[j]:
+                seen[j] = True
+                order[k] = j
+                k += 1
+    for p in range(P):
+        for j in order[:k]:
+            a, b = Y[p, j, 0, 0], Y[p, j, 1, 1]
+            det = a * b - Y[p, j, 0, 1] * Y[p, j, 1, 0]
+            ro = _impedance_rectangle(imp_o, omega[j], level, floor)
+            re = _impedance_rectangle(imp_e, omega[j], level, floor)
+            if zero_possible_one(a, b, det, ro[0], ro[1], ro[2], re[0], re[1], re[2]):
+                found[p] = omega[j]
+                break
+    return found

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from compliant._lti import is_lti
+from compliant._rational_kernel import rational_on_grid
 from compliant._validation import frequency_grid
 from compliant.errors import (
     ImproperRegulatorError,
@@ -84,14 +85,6 @@ def _scalar(name: str, value: float) -> float:
 def _stack(*coefficients: NDArray) -> NDArray:
     """Stack broadcast coefficient arrays along a new trailing axis."""
     return np.stack(np.broadcast_arrays(*coefficients), axis=-1)
-
-
-def _polyval(coefficients: NDArray, s: NDArray) -> NDArray:
-    """Evaluate polynomials (..., n + 1) at s (n_s,) by Horner's rule: shape (..., n_s)."""
-    out = np.zeros((*coefficients.shape[:-1], s.size), dtype=complex)
-    for c in np.moveaxis(coefficients, -1, 0):
-        out = out * s + c[..., None]
-    return out
 
 
 def _lowest_term(coefficients: NDArray) -> tuple[NDArray, NDArray]:
@@ -234,9 +227,13 @@ class Regulator(ABC):
     def _response(self, s: NDArray) -> NDArray:
         """G(s) on the 1-D grid ``s``, shape (*batch_shape, n_s); s = 0 gives the DC gain."""
         num, den = self._num_den()
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = _polyval(num, s) / _polyval(den, s)
-        return np.where(s == 0, self.dc_gain()[..., None], ratio)
+        batch = np.broadcast_shapes(num.shape[:-1], den.shape[:-1])
+        flat = [
+            np.ascontiguousarray(np.broadcast_to(c, (*batch, c.shape[-1])).reshape(-1, c.shape[-1]))
+            for c in (num, den)
+        ]
+        ratio = rational_on_grid(*flat, np.ascontiguousarray(s, dtype=complex))
+        return np.where(s == 0, self.dc_gain()[..., None], ratio.reshape(*batch, s.size))
 
     def polynomials(self) -> tuple[NDArray, NDArray]:
         """Numerator and denominator coefficients of G(s), highest power first.

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from compliant._frequency import det2
 from compliant._validation import freeze_arrays
-from compliant.robust.certify_kernel import certified_search
+from compliant.robust.certify_kernel import certified_search, regulator_mismatch
 from compliant.robust.exact import Rectangle, rectangle_corners, zero_possible
 from compliant.robust.search import WIDTH_FLOOR as SEARCH_WIDTH_FLOOR
 from compliant.robust.search import box_parameters, certified_brackets
@@ -593,14 +593,17 @@ class FactoredModalForm:
             mu, U = np.linalg.eig(Ag)
             res = (Cg @ U)[:, 0, :] * np.linalg.solve(U, Bg.astype(complex))[:, :, 0]
             d = Dg[:, 0, 0].astype(float)
-            modal = d[:, None] + (
-                res[:, None, :] / (1j * omega[None, :, None] - mu[:, None, :])
-            ).sum(-1)
-            scale = np.abs(resp).max(axis=-1)
+            miss, scale = regulator_mismatch(
+                np.ascontiguousarray(d),
+                np.ascontiguousarray(mu, dtype=complex),
+                np.ascontiguousarray(res, dtype=complex),
+                np.ascontiguousarray(omega, dtype=float),
+                np.ascontiguousarray(resp, dtype=complex),
+            )
             poles.append(mu)
             residues.append(res)
             feed.append(d)
-            accuracy.append(ACCURACY_SAFETY * np.abs(modal - resp).max(axis=-1) + 1e-13 * scale)
+            accuracy.append(ACCURACY_SAFETY * miss + 1e-13 * scale)
         return cls(
             lam,
             R,

@@ -26,10 +26,11 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.robust.exact_kernel import _div, zero_possible_one
+from compliant._complex_kernel import numpy_div as _div
+from compliant.robust.exact_kernel import zero_possible_one
 from compliant.robust.search_kernel import pruned_brackets
 
-__all__ = ["certified_search"]
+__all__ = ["certified_search", "regulator_mismatch"]
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
@@ -615,3 +616,47 @@ def certified_search(
         certified[q] = not unresolved
         count_out[q] = count
     return upper_out, lower_out, where_out, certified, count_out
+
+
+@numba.njit(**_JIT)
+def regulator_mismatch(
+    feed: NDArray, poles: NDArray, residues: NDArray, omega: NDArray, response: NDArray
+) -> tuple[NDArray, NDArray]:
+    """Largest disagreement of regulators' modal forms with their responses on a grid.
+
+    Parameters
+    ----------
+    feed : ndarray, shape (P,)
+        Feedthroughs d.
+    poles, residues : ndarray, shape (P, r), complex
+        g(s) = d + Σᵢ Rᵢ/(s − μᵢ).
+    omega : ndarray, shape (n,)
+        The check grid (rad/s).
+    response : ndarray, shape (P, n), complex
+        The regulators' own responses there.
+
+    Returns
+    -------
+    miss, scale : ndarray, shape (P,)
+        max |g_modal(jω) − response| and max |response| over the grid (NaN if any value is
+        NaN), as numpy computes them for :meth:`FactoredModalForm.from_factors`.
+    """
+    P, n, r = poles.shape[0], omega.size, poles.shape[1]
+    miss = np.zeros(P)
+    scale = np.zeros(P)
+    for p in range(P):
+        m, s = 0.0, 0.0
+        for k in range(n):
+            total = 0j
+            for i in range(r):
+                mu = poles[p, i]
+                total += _div(residues[p, i], complex(0.0 - mu.real, omega[k] - mu.imag))
+            value = response[p, k]
+            e = abs(feed[p] + total - value)
+            a = abs(value)
+            if m == m and (e != e or e > m):  # NaN propagates, as in numpy's max
+                m = e
+            if s == s and (a != a or a > s):
+                s = a
+        miss[p], scale[p] = m, s
+    return miss, scale

@@ -25,28 +25,14 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from compliant._complex_kernel import numpy_div as _div
+
 __all__ = ["zero_possible_flat", "zero_possible_one"]
 
 #: Relative rounding allowance of the prefilter's disk images (a few hundred ulps).
 ROUNDING = 1e-13
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
-
-
-@numba.njit(inline="always", **_JIT)
-def _div(a: complex, b: complex) -> complex:
-    """a / b as numpy divides complex numbers (Smith's method, reciprocal denominator)."""
-    ar, ai, br, bi = a.real, a.imag, b.real, b.imag
-    abr, abi = abs(br), abs(bi)
-    if abr >= abi:
-        if abr == 0.0 and abi == 0.0:
-            return complex(ar / abr, ai / abr)
-        rat = bi / br
-        scl = 1.0 / (br + bi * rat)
-        return complex((ar + ai * rat) * scl, (ai - ar * rat) * scl)
-    rat = br / bi
-    scl = 1.0 / (bi + br * rat)
-    return complex((ar * rat + ai) * scl, (ai * rat - ar) * scl)
 
 
 @numba.njit(inline="always", **_JIT)

@@ -22,7 +22,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from compliant.robust.exact_kernel import _div, zero_possible_one
+from compliant._complex_kernel import numpy_div as _div
+from compliant.robust.exact_kernel import zero_possible_one
 
 __all__ = ["grid_brackets", "grid_witness_frequencies", "pruned_brackets"]
 

@@ -11,6 +11,7 @@ from compliant.robust.problem import analysis_grid, extended_grid, problem_of
 from compliant.robust.search import (
     SCOUT_STEP,
     WITNESS_STEP,
+    factored_grid_witness,
     grid_witness,
     kappa_brackets,
     kappa_search,
@@ -115,3 +116,7 @@ def test_compiled_grid_witness_equals_the_numpy_one(level):
     found = grid_witness(Y, GRID, HUMAN, WALL, level)
     np.testing.assert_array_equal(found, _numpy_witness(Y, GRID, level))
     assert 0 < np.isfinite(found).sum() < found.size  # both outcomes present
+    # From the robot's part and the regulators (Y formed where tested): the same frequencies.
+    H, g_o, g_e = twoport.axis_factor_response(GRID, "z")
+    factored = factored_grid_witness(H, g_o, g_e, GRID, HUMAN, WALL, level)
+    np.testing.assert_array_equal(factored, found)

@@ -52,6 +52,7 @@ from compliant.robust.problem import (
 )
 from compliant.robust.result import CappedBy, RobustStabilityMargin, Verdict, margin_verdict
 from compliant.robust.search import (
+    factored_grid_witness,
     grid_witness,
     kappa_search,
     rectangle_sides,
@@ -552,11 +553,13 @@ def destabilizing_grid_frequency(
     stable = np.broadcast_to(an.stable, an.batch).ravel()
     frequency = np.full(stable.size, np.nan)
     idx = np.flatnonzero(stable)
-    if idx.size:
-        if an.prob.rows_response is not None:
-            Y = an.prob.rows_response(idx)  # the stable two-ports' only
-        else:
-            Y = an.prob.Y.reshape(-1, an.omega.size, 2, 2)[idx]
+    if idx.size and an.prob.rows_factors is not None:  # Y formed where tested only
+        H, go, ge = an.prob.rows_factors(idx)
+        frequency[idx] = factored_grid_witness(
+            H, go, ge, an.omega, operator, environment, float(level)
+        )
+    elif idx.size:
+        Y = an.prob.Y.reshape(-1, an.omega.size, 2, 2)[idx]
         frequency[idx] = grid_witness(Y, an.omega, operator, environment, float(level))
     return stable.reshape(an.batch), frequency.reshape(an.batch)
 

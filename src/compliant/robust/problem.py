@@ -91,8 +91,8 @@ class AnalysisProblem:
     modal_form: object = None
     # callable: () -> the two-ports' ZeroExpansion (flat batch), or None
     expansion: object = None
-    # callable: flat batch indices -> those two-ports' response on omega, or None
-    rows_response: object = None
+    # callable: flat batch indices -> (H on omega, their g_o, g_e) of a TwoPort, or None
+    rows_factors: object = None
 
     @cached_property
     def Y(self) -> NDArray:
@@ -149,6 +149,14 @@ def _factored_form(
     return FactoredModalForm.from_factors(f.A, f.B, f.C, regulators, omega, H, responses)
 
 
+def _factor_rows(
+    twoport: AxisTwoPort, axis: int | str, omega: NDArray, rows: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """H = [Y₀ | n] on ``omega`` and the regulators' responses of the two-ports ``rows``."""
+    H, go, ge = twoport.axis_factor_response(omega, axis)
+    return H, go.reshape(-1, omega.size)[rows], ge.reshape(-1, omega.size)[rows]
+
+
 def _factored_expansion(twoport: AxisTwoPort, axis: int | str) -> ZeroExpansion:
     """The TwoPort's two-ports about s = 0 from the shared robot part and the regulators."""
     f = twoport.axis_factors(axis)
@@ -200,7 +208,7 @@ def problem_of(twoport: object, omega: NDArray, axis: int | str | None) -> Analy
             not delayed,
             lambda index: _factored_form(twoport, axis, omega, index),
             lambda: _factored_expansion(twoport, axis),
-            lambda rows: twoport.axis_response(omega, axis, rows),
+            lambda rows: _factor_rows(twoport, axis, omega, rows),
         )
     if is_lti(twoport, "TransferFunction", "StateSpace"):
         if twoport.ninputs != 2 or twoport.noutputs != 2:

@@ -11,7 +11,11 @@ from numpy.typing import NDArray
 
 from compliant._frequency import det2
 from compliant.robust.exact import Rectangle, zero_possible
-from compliant.robust.search_kernel import grid_brackets, grid_witness_frequencies
+from compliant.robust.search_kernel import (
+    factored_witness_frequencies,
+    grid_brackets,
+    grid_witness_frequencies,
+)
 from compliant.uncertainty import (
     UncertainImpedance,
 )
@@ -19,6 +23,7 @@ from compliant.uncertainty import (
 __all__ = [
     "box_parameters",
     "certified_brackets",
+    "factored_grid_witness",
     "grid_witness",
     "kappa_brackets",
     "kappa_search",
@@ -249,6 +254,31 @@ def grid_witness(
     """
     return grid_witness_frequencies(
         np.ascontiguousarray(Y, dtype=complex),
+        np.ascontiguousarray(omega, dtype=float),
+        box_parameters(operator),
+        box_parameters(environment),
+        float(level),
+        np.array([WITNESS_STEP, SCOUT_STEP, 1]),
+        WIDTH_FLOOR,
+    )
+
+
+def factored_grid_witness(
+    H: NDArray,
+    g_o: NDArray,
+    g_e: NDArray,
+    omega: NDArray,
+    operator: UncertainImpedance,
+    environment: UncertainImpedance,
+    level: float,
+) -> NDArray:
+    """:func:`grid_witness` for a regulator grid on one robot, Y = Y₀ + n gᵀ, from the robot's
+    part H = [Y₀ | n] on ``omega`` (shape (n_omega, 2, 3)) and the regulators' responses
+    ``g_o``, ``g_e`` (shape (P, n_omega)): Y is formed only at the frequencies tested."""
+    return factored_witness_frequencies(
+        np.ascontiguousarray(H, dtype=complex),
+        np.ascontiguousarray(g_o, dtype=complex),
+        np.ascontiguousarray(g_e, dtype=complex),
         np.ascontiguousarray(omega, dtype=float),
         box_parameters(operator),
         box_parameters(environment),

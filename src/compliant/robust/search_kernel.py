@@ -25,7 +25,12 @@ from numpy.typing import NDArray
 from compliant._complex_kernel import numpy_div as _div
 from compliant.robust.exact_kernel import zero_possible_one
 
-__all__ = ["grid_brackets", "grid_witness_frequencies", "pruned_brackets"]
+__all__ = [
+    "factored_witness_frequencies",
+    "grid_brackets",
+    "grid_witness_frequencies",
+    "pruned_brackets",
+]
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
@@ -191,6 +196,21 @@ def grid_brackets(
 
 
 @numba.njit(**_JIT)
+def _witness_order(n: int, steps: NDArray) -> NDArray:
+    """The frequencies in the order the witness passes test them (each once)."""
+    order = np.empty(n, dtype=np.int64)
+    seen = np.zeros(n, dtype=np.bool_)
+    k = 0
+    for step in steps:
+        for j in range(0, n, step):
+            if not seen[j]:
+                seen[j] = True
+                order[k] = j
+                k += 1
+    return order[:k]
+
+
+@numba.njit(**_JIT)
 def grid_witness_frequencies(
     Y: NDArray, omega: NDArray, imp_o: NDArray, imp_e: NDArray, level: float,
     steps: NDArray, floor: float,
@@ -219,22 +239,39 @@ def grid_witness_frequencies(
     ndarray, shape (P,)
         rad/s, NaN where no frequency holds a pair.
     """
-    P, n = Y.shape[0], omega.size
+    P = Y.shape[0]
     found = np.full(P, math.nan)
-    # The frequencies in the order the passes test them.
-    order = np.empty(n, dtype=np.int64)
-    seen = np.zeros(n, dtype=np.bool_)
-    k = 0
-    for step in steps:
-        for j in range(0, n, step):
-            if not seen[j]:
-                seen[j] = True
-                order[k] = j
-                k += 1
+    order = _witness_order(omega.size, steps)
     for p in range(P):
-        for j in order[:k]:
+        for j in order:
             a, b = Y[p, j, 0, 0], Y[p, j, 1, 1]
             det = a * b - Y[p, j, 0, 1] * Y[p, j, 1, 0]
+            ro = _impedance_rectangle(imp_o, omega[j], level, floor)
+            re = _impedance_rectangle(imp_e, omega[j], level, floor)
+            if zero_possible_one(a, b, det, ro[0], ro[1], ro[2], re[0], re[1], re[2]):
+                found[p] = omega[j]
+                break
+    return found
+
+
+@numba.njit(**_JIT)
+def factored_witness_frequencies(
+    H: NDArray, g_o: NDArray, g_e: NDArray, omega: NDArray, imp_o: NDArray, imp_e: NDArray,
+    level: float, steps: NDArray, floor: float,
+) -> NDArray:  # fmt: skip
+    """:func:`grid_witness_frequencies` for two-ports Y = Y₀ + n gᵀ given by the robot's part
+    H = [Y₀ | n] on the grid, shape (n, 2, 3), and the regulators' responses g_o, g_e, shape
+    (P, n): Y is formed at the frequencies tested only (Y_ij = n_i g_j + Y₀ᵢⱼ)."""
+    P = g_o.shape[0]
+    found = np.full(P, math.nan)
+    order = _witness_order(omega.size, steps)
+    for p in range(P):
+        for j in order:
+            go, ge = g_o[p, j], g_e[p, j]
+            n0, n1 = H[j, 0, 2], H[j, 1, 2]
+            a = n0 * go + H[j, 0, 0]
+            b = n1 * ge + H[j, 1, 1]
+            det = a * b - (n0 * ge + H[j, 0, 1]) * (n1 * go + H[j, 1, 0])
             ro = _impedance_rectangle(imp_o, omega[j], level, floor)
             re = _impedance_rectangle(imp_e, omega[j], level, floor)
             if zero_possible_one(a, b, det, ro[0], ro[1], ro[2], re[0], re[1], re[2]):

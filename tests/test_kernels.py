@@ -34,9 +34,9 @@ def test_rational_on_grid_is_numpy_horner_and_division():
             [np.polyval(n, s) / np.polyval(d, s) for n, d in zip(num, den, strict=True)]
         )
         np.testing.assert_allclose(got, poly, rtol=1e-12, atol=0)
-    # a root of the denominator on the grid: ∞, not an exception or a NaN
+    # a root of the denominator on the grid: numpy's inf/NaN, not an exception
     out = rational_on_grid(np.array([[1.0]]), np.array([[1.0, 0.0]]), np.array([0j, 1j]))
-    assert out[0, 0] == complex(np.inf, 0.0) and out[0, 1] == -1j
+    assert not np.isfinite(out[0, 0]) and out[0, 1] == -1j
 
 
 def test_regulator_mismatch_is_the_numpy_maximum():

@@ -66,10 +66,10 @@ def test_the_dc_reference_leaves_integrating_regulators_without_a_cost():
 
 
 def test_a_regulator_pole_on_the_grid_gives_an_infinite_response_not_an_error():
-    from compliant._rational_kernel import rational_on_grid
+    from compliant.twoport.kernels import rational_response
 
     s = 1j * np.array([1.0, 2.0, 3.0])
-    num = np.array([[1.0, 0.0]])  # G = s/(s² + 4): poles at ±2j
-    den = np.array([[1.0, 0.0, 4.0]])
-    g = rational_on_grid(num, den, s)
+    num = np.array([[1.0 + 0j, 0.0]])  # G = s/(s² + 4): poles at ±2j
+    den = np.array([[1.0 + 0j, 0.0, 4.0]])
+    g = rational_response(num, den, s)
     assert np.isinf(g[0, 1]) and np.allclose(g[0, [0, 2]], s[[0, 2]] / (s[[0, 2]] ** 2 + 4))

@@ -1,14 +1,13 @@
 """Rational functions num(s)/den(s) evaluated on a grid, compiled: one pass per polynomial pair.
 
 A regulator grid's responses G(jω) = num(jω)/den(jω) are evaluated for every parameter set at
-every frequency of the analysis and cost grids (hundreds of thousands of values per chunk). In
-numpy each Horner step and the division is a pass with a temporary of that size;
-:func:`rational_on_grid` computes each value in registers, with the operations of the numpy
-evaluation in their order (Horner's rule from a zero start, numpy's complex division): on the
-imaginary axis, where regulators are evaluated, the values are the same bits
-(``tests/test_kernels.py``); off it numpy's vectorized complex products may round differently.
-At a pole on the grid the value is ∞ (numpy's division by 0 would give a NaN part). Compiled
-once per machine (numba's cache).
+every frequency of the analysis grid (hundreds of thousands of values per chunk). In numpy each
+Horner step and the division is a pass with a temporary of that size; :func:`rational_on_grid`
+computes each value in registers, with the operations of the numpy evaluation in their order
+(Horner's rule from a zero start, numpy's complex division): on the imaginary axis, where
+regulators are evaluated, the values are the same bits (``tests/test_kernels.py``); off it
+numpy's vectorized complex products may round differently.
+Compiled once per machine (numba's cache).
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ def rational_on_grid(num: NDArray, den: NDArray, s: NDArray) -> NDArray:
     Returns
     -------
     ndarray, shape (B, n_s), complex
-        The ratio; ∞ where den(s) = 0 (a pole on the grid).
+        The ratio (numpy's division: inf or NaN where den(s) = 0).
     """
     B, n_s = num.shape[0], s.size
     out = np.empty((B, n_s), dtype=np.complex128)
@@ -51,5 +50,5 @@ def rational_on_grid(num: NDArray, den: NDArray, s: NDArray) -> NDArray:
             q = 0j
             for c in den[b]:
                 q = q * x + c
-            out[b, k] = complex(np.inf, 0.0) if q == 0 else numpy_div(p, q)
+            out[b, k] = numpy_div(p, q)
     return out

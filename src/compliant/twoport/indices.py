@@ -20,7 +20,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from compliant._frequency import DEFAULT_OMEGA
 from compliant._lti import is_lti
-from compliant._rational_kernel import rational_on_grid
 from compliant._validation import frequency_grid, nonnegative_integer
 from compliant.errors import InputTypeError, NonFiniteError, ParameterError, ShapeError
 from compliant.twoport.model import laurent_coefficients, require_set_point, settling_poles
@@ -710,16 +709,14 @@ def performance_costs(
 
 def _rational(regulator: object, s: NDArray, shape: tuple[int, ...]) -> NDArray:
     """G(s) of every set of a regulator grid, shape (P, n_s) (kernel
-    :func:`~compliant._rational_kernel.rational_on_grid`)."""
+    :func:`~compliant.twoport.kernels.rational_response`)."""
+    from compliant.twoport.kernels import rational_response
+
     num, den = regulator.polynomials()
     size = int(np.prod(shape))
-    num = np.broadcast_to(num, (*shape, num.shape[-1])).reshape(size, -1)
-    den = np.broadcast_to(den, (*shape, den.shape[-1])).reshape(size, -1)
-    return rational_on_grid(
-        np.ascontiguousarray(num, dtype=float),
-        np.ascontiguousarray(den, dtype=float),
-        np.ascontiguousarray(s, dtype=complex),
-    )
+    num = np.broadcast_to(num, (*shape, num.shape[-1])).reshape(size, -1).astype(complex)
+    den = np.broadcast_to(den, (*shape, den.shape[-1])).reshape(size, -1).astype(complex)
+    return rational_response(np.ascontiguousarray(num), np.ascontiguousarray(den), s)
 
 
 def global_cost(

@@ -15,7 +15,24 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["first_order_itae", "frequency_costs"]
+__all__ = ["first_order_itae", "frequency_costs", "rational_response"]
+
+
+@numba.njit(cache=True)
+def rational_response(num: NDArray, den: NDArray, s: NDArray) -> NDArray:
+    """N(s)/D(s) of every row of coefficients (highest power first) at every s, (P, n_s);
+    ∞ where D(s) = 0 (a regulator pole on the grid), as numpy's division gives."""
+    out = np.empty((num.shape[0], s.size), dtype=np.complex128)
+    for p in range(num.shape[0]):
+        for i in range(s.size):
+            n = 0j
+            for c in num[p]:
+                n = n * s[i] + c
+            d = 0j
+            for c in den[p]:
+                d = d * s[i] + c
+            out[p, i] = complex(np.inf, 0.0) if d == 0 else n / d
+    return out
 
 
 @numba.njit(cache=True, inline="always")

@@ -6,8 +6,12 @@ Horner step and the division is a pass with a temporary of that size; :func:`rat
 computes each value in registers, with the operations of the numpy evaluation in their order
 (Horner's rule from a zero start, numpy's complex division): on the imaginary axis, where
 regulators are evaluated, the values are the same bits (``tests/test_kernels.py``); off it
-numpy's vectorized complex products may round differently.
-Compiled once per machine (numba's cache).
+numpy's vectorized complex products may round differently. The performance costs evaluate
+the regulators on their own grid with :func:`compliant.twoport.kernels.rational_response`,
+which divides as numba does: the two agree to rounding, and each keeps the bits of the results
+built on it (the full study's optimum table picks among parameter sets whose global costs tie
+to rounding, so a last-bit change of C_β or C_T moves a few of its rows). Compiled once per
+machine (numba's cache).
 """
 
 from __future__ import annotations

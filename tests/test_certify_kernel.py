@@ -13,7 +13,7 @@ from functools import partial
 import numpy as np
 import pytest
 
-from compliant.controllers import PI, Admittance, LeadLag, RationalRegulator
+from compliant.controllers import Admittance, RationalRegulator
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
 from compliant.robust.certify import (
     FactoredModalForm,
@@ -22,21 +22,15 @@ from compliant.robust.certify import (
 )
 from compliant.robust.nominal import nominal_loop
 from compliant.robust.problem import (
-    analysis_grid,
     expansion_of,
-    extended_grid,
     modal_form_of,
     problem_of,
 )
 from compliant.robust.search import certified_brackets, kappa_brackets, kappa_search
 from compliant.twoport import TwoPort
-from compliant.uncertainty import UncertainImpedance
+from tests.kuka_grids import CAP, GRID, HUMAN, WALL, random_regulator
 
-HUMAN = UncertainImpedance.human()
-WALL = UncertainImpedance.stiff_environment()
-GRID = extended_grid(analysis_grid(np.logspace(-2, 2, 200)))
 AXIS = "z"
-CAP = min(HUMAN.mass_limit, WALL.mass_limit)
 GAP = 1e-6
 TOL = GAP / 4
 
@@ -47,27 +41,11 @@ def robot():
     return kuka_lwr4().linearize(KUKA_LWR4_POSES["fig_2_13"])
 
 
-def _regulator(structure: str, n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    if structure == "admittance":
-        return Admittance(
-            gain=10 ** rng.uniform(-3, np.log10(0.3), n),
-            time_constant=10 ** rng.uniform(np.log10(0.002), np.log10(0.2), n),
-        )
-    if structure == "pi":
-        return PI(kp=10 ** rng.uniform(-4, -1, n), ki=10 ** rng.uniform(-3, 1, n))
-    return LeadLag(
-        gain=10 ** rng.uniform(-3, np.log10(0.3), n),
-        zero=10 ** rng.uniform(-1, 2.3, n),
-        pole=10 ** rng.uniform(-1, 2.3, n),
-    )
-
-
 def _problem(robot, structure: str, n: int, seed: int = 3):
     """The search's inputs for the nominally stable sets of a random grid of the structure:
     (two-port, modal form, band ends, starting bounds, stable indices), as the margin's steps
     compute them."""
-    regulator = _regulator(structure, n, seed)
+    regulator = random_regulator(structure, n, seed)
     twoport = TwoPort(linearization=robot, regulator_o=regulator, regulator_e=regulator.scaled(0.2))
     prob = problem_of(twoport, GRID, AXIS)
     stable, _, end = nominal_loop(prob.realization, HUMAN, WALL, expansion_of(prob))

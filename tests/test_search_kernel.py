@@ -5,9 +5,8 @@ structure of the study, the grid witness at two scales of the boxes."""
 import numpy as np
 import pytest
 
-from compliant.controllers import PI, Admittance, LeadLag
 from compliant.robots import KUKA_LWR4_POSES, kuka_lwr4
-from compliant.robust.problem import analysis_grid, extended_grid, problem_of
+from compliant.robust.problem import problem_of
 from compliant.robust.search import (
     SCOUT_STEP,
     WITNESS_STEP,
@@ -18,29 +17,9 @@ from compliant.robust.search import (
     zero_exists,
 )
 from compliant.twoport import TwoPort
-from compliant.uncertainty import UncertainImpedance
+from tests.kuka_grids import CAP, GRID, HUMAN, WALL, random_regulator
 
-HUMAN = UncertainImpedance.human()
-WALL = UncertainImpedance.stiff_environment()
-GRID = extended_grid(analysis_grid(np.logspace(-2, 2, 200)))
-CAP = min(HUMAN.mass_limit, WALL.mass_limit)
 TOL = 2.5e-7
-
-
-def _regulator(structure: str, n: int):
-    rng = np.random.default_rng(21)
-    if structure == "admittance":
-        return Admittance(
-            gain=10 ** rng.uniform(-3, np.log10(0.3), n),
-            time_constant=10 ** rng.uniform(np.log10(0.002), np.log10(0.2), n),
-        )
-    if structure == "pi":
-        return PI(kp=10 ** rng.uniform(-4, -1, n), ki=10 ** rng.uniform(-3, 1, n))
-    return LeadLag(
-        gain=10 ** rng.uniform(-3, np.log10(0.3), n),
-        zero=10 ** rng.uniform(-1, 2.3, n),
-        pole=10 ** rng.uniform(-1, 2.3, n),
-    )
 
 
 def _numpy_pruned_search(Y, omega):
@@ -72,7 +51,7 @@ def _numpy_pruned_search(Y, omega):
 @pytest.mark.parametrize("structure", ["admittance", "pi", "lead_lag"])
 def test_compiled_grid_search_equals_the_numpy_one(structure):
     robot = kuka_lwr4().linearize(KUKA_LWR4_POSES["fig_2_13"])
-    regulator = _regulator(structure, 60)
+    regulator = random_regulator(structure, 60, 21)
     twoport = TwoPort(linearization=robot, regulator_o=regulator, regulator_e=regulator.scaled(0.2))
     Y = problem_of(twoport, GRID, "z").Y
     lo, hi = kappa_search(Y, GRID, HUMAN, WALL, CAP, TOL, True)
@@ -110,7 +89,7 @@ def _numpy_witness(Y, omega, level):
 @pytest.mark.parametrize("level", [0.3, 0.9])
 def test_compiled_grid_witness_equals_the_numpy_one(level):
     robot = kuka_lwr4().linearize(KUKA_LWR4_POSES["fig_2_13"])
-    regulator = _regulator("admittance", 80)
+    regulator = random_regulator("admittance", 80, 21)
     twoport = TwoPort(linearization=robot, regulator_o=regulator, regulator_e=regulator.scaled(0.2))
     Y = problem_of(twoport, GRID, "z").Y
     found = grid_witness(Y, GRID, HUMAN, WALL, level)

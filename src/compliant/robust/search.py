@@ -255,6 +255,15 @@ def grid_witness(
     return grid_witness_frequencies(
         np.ascontiguousarray(Y, dtype=complex),
         np.ascontiguousarray(omega, dtype=float),
+        *_witness_test(operator, environment, level),
+    )
+
+
+def _witness_test(
+    operator: UncertainImpedance, environment: UncertainImpedance, level: float
+) -> tuple:
+    """The witness kernels' boxes, scale, passes and rectangle floor."""
+    return (
         box_parameters(operator),
         box_parameters(environment),
         float(level),
@@ -280,11 +289,7 @@ def factored_grid_witness(
         np.ascontiguousarray(g_o, dtype=complex),
         np.ascontiguousarray(g_e, dtype=complex),
         np.ascontiguousarray(omega, dtype=float),
-        box_parameters(operator),
-        box_parameters(environment),
-        float(level),
-        np.array([WITNESS_STEP, SCOUT_STEP, 1]),
-        WIDTH_FLOOR,
+        *_witness_test(operator, environment, level),
     )
 
 

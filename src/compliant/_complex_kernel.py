@@ -1,7 +1,10 @@
 """Complex arithmetic of numpy inside compiled kernels.
 
 numpy divides complex numbers by Smith's method with the reciprocal of the denominator; a
-kernel that must give the bits of a numpy computation divides with :func:`numpy_div`.
+kernel that must give the bits of a numpy computation divides with :func:`numpy_div`. The
+kernels inline it, and numba's cache tracks each kernel's own file only: after a change here,
+clear the ``__pycache__`` of the modules that import it (``compliant.robust`` and
+``compliant._rational_kernel``).
 """
 
 from __future__ import annotations

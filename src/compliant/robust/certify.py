@@ -1380,8 +1380,8 @@ def certified_margin_search(
 
     A factored modal form (a regulator grid on one robot) is searched by the compiled kernel
     (:func:`compliant.robust.certify_kernel.certified_search`), two-port by two-port; any
-    other form by :func:`certified_minimum`. Same parameters and returns as
-    :func:`search_above_low_band`.
+    other form by :func:`certified_minimum`. The parameters and returns are those of
+    :func:`search_above_low_band`, with ``cap`` and ``tol`` in place of ``evaluate``.
     """
     if not isinstance(form, FactoredModalForm):
         evaluate = partial(

@@ -30,7 +30,7 @@ from compliant._complex_kernel import numpy_div as _div
 from compliant.robust.exact_kernel import zero_possible_one
 from compliant.robust.search_kernel import pruned_brackets
 
-__all__ = ["certified_search", "regulator_mismatch"]
+__all__ = ["certified_search", "regulator_mismatch", "regulator_terms"]
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
@@ -94,7 +94,7 @@ def _grown(table: NDArray, rows: int) -> NDArray:
 
 
 @numba.njit(inline="always", **_JIT)
-def _regulator_terms(
+def regulator_terms(
     poles: NDArray, residues: NDArray, feed: float, lo: float, hi: float
 ) -> tuple[complex, complex, complex, float]:
     """Taylor terms (g₀, g₁, g₂, E) of g(ω) = d + Σᵢ Rᵢ/(jω − μᵢ) over [lo, hi]."""
@@ -486,7 +486,7 @@ def certified_search(
         g = gap[q]
         w0 = origin[q]
         # Level 0: the partial interval [origin, next grid point], then the grid's intervals
-        # above the origin (-1: not a grid interval).
+        # above the origin.
         lo = np.empty(n_grid)
         hi = np.empty(n_grid)
         n = 0
@@ -506,10 +506,8 @@ def certified_search(
                 n += 1
         tail = True
         tail_lo = grid[n_grid - 1]
-        finished = False
         for level in range(max_levels):
             if n == 0 and not tail:
-                finished = True
                 break
             # certified_minimum counts the partial interval from the next level on.
             opened = n - (partial if level == 0 else 0) + (1 if tail else 0)
@@ -520,7 +518,6 @@ def certified_search(
                 unresolved = True
                 n = 0
                 tail = False
-                finished = True
                 break
             threshold = upper * (1.0 - g)
             # Exclusion of the open intervals and the tail.
@@ -545,8 +542,8 @@ def certified_search(
                 else:
                     _modal_terms(hp, hr, hm, a, b, f0, f1, f2, fE)
                     terms = (f0, f1, f2, fE)
-                go = _regulator_terms(reg_poles[0, q], reg_res[0, q], reg_feed[0, q], a, b)
-                ge = _regulator_terms(reg_poles[1, q], reg_res[1, q], reg_feed[1, q], a, b)
+                go = regulator_terms(reg_poles[0, q], reg_res[0, q], reg_feed[0, q], a, b)
+                ge = regulator_terms(reg_poles[1, q], reg_res[1, q], reg_feed[1, q], a, b)
                 _interval_bound(
                     terms[0], terms[1], terms[2], terms[3], acc, macc,
                     (go, ge), (reg_acc[0, q], reg_acc[1, q]), h, bc, bs, bq,
@@ -572,12 +569,12 @@ def certified_search(
                         m += 1
             # Split at the geometric means, the tail at 4Ω; bracket κ at the new points.
             new_tail = 4.0 * tail_lo
+            mids = np.sqrt(lo[:m] * hi[:m])
             points = np.empty(m + 1)
             n_pt = 0
             for i in range(m):
-                mid = math.sqrt(lo[i] * hi[i])
-                if not _on_grid(mid, known):
-                    points[n_pt] = mid
+                if not _on_grid(mids[i], known):
+                    points[n_pt] = mids[i]
                     n_pt += 1
             if tail and not _on_grid(new_tail, known):
                 points[n_pt] = new_tail
@@ -601,14 +598,13 @@ def certified_search(
             lo2 = np.empty(max(size, n_grid))
             hi2 = np.empty(max(size, n_grid))
             for i in range(m):
-                mid = math.sqrt(lo[i] * hi[i])
-                lo2[i], hi2[i] = lo[i], mid
-                lo2[m + i], hi2[m + i] = mid, hi[i]
+                lo2[i], hi2[i] = lo[i], mids[i]
+                lo2[m + i], hi2[m + i] = mids[i], hi[i]
             if tail:
                 lo2[2 * m], hi2[2 * m] = tail_lo, new_tail
                 tail_lo = new_tail
             lo, hi, n = lo2, hi2, size
-        if not finished and (n > 0 or tail):
+        if n > 0 or tail:  # intervals left after MAX_LEVELS
             unresolved = True
         upper_out[q] = upper
         lower_out[q] = upper * (1.0 - min(g, max_gap))

@@ -19,11 +19,11 @@ Compiled once per machine (numba's cache).
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from compliant.robust.certify_kernel import regulator_terms
 
 __all__ = ["interval_discs"]
 
@@ -41,24 +41,12 @@ def _product(
 
 @numba.njit(inline="always", **_JIT)
 def _regulator(
-    poles: NDArray, residues: NDArray, feed: float, accuracy: float,
-    wc: float, h: float, lo: float, hi: float,
+    poles: NDArray, residues: NDArray, feed: float, accuracy: float, h: float, lo: float,
+    hi: float,
 ) -> tuple[complex, complex, float]:  # fmt: skip
-    """g_j over the interval in the form (g₀, g₁, r)."""
-    f0 = complex(feed)
-    f1 = 0j
-    f2 = 0j
-    E = 0.0
-    for i in range(poles.size):
-        mu, R = poles[i], residues[i]
-        inv = 1.0 / (1j * wc - mu)
-        inv2 = inv * inv
-        f0 += R * inv
-        f1 += -1j * R * inv2
-        f2 += -R * inv2 * inv
-        gap = max(max(lo - mu.imag, mu.imag - hi), 0.0)
-        m = abs(inv)
-        E += abs(R) * (m * m * m) / math.hypot(mu.real, gap)
+    """g_j over the interval in the form (g₀, g₁, r), from its Taylor terms
+    (:func:`compliant.robust.certify_kernel.regulator_terms`)."""
+    f0, f1, f2, E = regulator_terms(poles, residues, feed, lo, hi)
     return f0, h * f1, h * h * abs(f2) + h * h * h * E + 2.0 * accuracy
 
 
@@ -127,8 +115,8 @@ def interval_discs(
     for i in range(n):
         a, b, u, q = lo[i], hi[i], unique[i], p[i]
         wc, h = 0.5 * (a + b), 0.5 * (b - a)
-        go = _regulator(poles_o[q], residues_o[q], feed_o[q], acc_o[q], wc, h, a, b)
-        ge = _regulator(poles_e[q], residues_e[q], feed_e[q], acc_e[q], wc, h, a, b)
+        go = _regulator(poles_o[q], residues_o[q], feed_o[q], acc_o[q], h, a, b)
+        ge = _regulator(poles_e[q], residues_e[q], feed_e[q], acc_e[q], h, a, b)
         h00 = _shared(f0, f1, f2, E, 0, u, h, accuracy)
         h02 = _shared(f0, f1, f2, E, 2, u, h, accuracy)
         h11 = _shared(f0, f1, f2, E, 4, u, h, accuracy)
